@@ -12,7 +12,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from .reader import BagReader
+from .msg_types import contract_problems
+from .reader import BagContentError, BagReader
 from .rundata_bag import find_topic
 
 FIELDS = ("position", "velocity", "effort")
@@ -68,6 +69,12 @@ def compare(first: BagReader, second: BagReader, topic: str) -> Comparison:
     if ta is None or tb is None:
         c.notes.append(f"{topic} missing from the {'first' if ta is None else 'second'} bag")
         return c
+    for r, t in ((first, ta), (second, tb)):
+        info = r.topics[t]
+        text = info.schema.data.decode(errors="replace") if info.schema else ""
+        wrong = contract_problems({t: (info.type, text)})
+        if wrong:
+            raise BagContentError(f"{r.path.name}: {wrong[0]}")
     a, b = _values(first, ta), _values(second, tb)
     common = sorted(set(a) & set(b))
     c.common, c.only_first, c.only_second = len(common), len(set(a) - set(b)), len(set(b) - set(a))

@@ -25,7 +25,7 @@ import numpy as np
 from flexlink_common import topics as T
 
 from .reader import BagReader
-from .rundata_bag import find_topic
+from .rundata_bag import find_topic, time_mode
 
 GAP_FACTOR = 1.5
 
@@ -61,6 +61,7 @@ class BagSummary:
     late_answer_topic: str = ""
     warnings: list[str] = field(default_factory=list)
     run: dict[str, str] = field(default_factory=dict)
+    lost: dict[str, Any] | None = None  # the recorder's count per topic (None: no record)
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -101,10 +102,10 @@ def summarize(reader: BagReader) -> BagSummary:
         pub[m.topic].append(m.publish_time)
         log[m.topic].append(m.log_time)
     lo, hi = reader.log_time_range()
-    clock = find_topic(reader, T.CLOCK)
     s = BagSummary(str(reader.path), reader.file_size, reader.finalized, reader.message_count,
-                   (hi - lo) / 1e9, lo, "lockstep (/clock recorded)" if clock else "real time",
-                   warnings=list(reader.warnings), run=reader.run_metadata())
+                   (hi - lo) / 1e9, lo, time_mode(reader),
+                   warnings=list(reader.warnings), run=reader.run_metadata(),
+                   lost=reader.recorded_losses())
     for name, info in sorted(reader.topics.items()):
         s.topics.append(_topic(name, info.type, np.asarray(pub[name], dtype=np.int64),
                                np.asarray(log[name], dtype=np.int64),
@@ -151,6 +152,14 @@ def format_summary(s: BagSummary) -> str:
         lines.append(f"samples    {s.samples}   late {s.late} "
                      f"({s.late / s.samples:.4%}; answer on {s.late_answer_topic} after the "
                      f"next sample)   unanswered {s.unanswered}")
+    if s.lost is None:
+        lines.append("lost       no loss record (bag not closed by the recorder)")
+    else:
+        bad = {t: v.get("lost") for t, v in sorted(s.lost.items()) if v.get("lost") != 0}
+        lines.append("lost       " + (", ".join(f"{t} {'unknown' if n is None else n}"
+                                               for t, n in bad.items()) if bad else
+                                     f"none (recorder: stamps of {len(s.lost)} topics "
+                                     "unbroken)"))
     for w in s.warnings:
         lines.append(f"WARNING    {w}")
     return "\n".join(lines)

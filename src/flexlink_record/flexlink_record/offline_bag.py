@@ -33,8 +33,11 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 def write_offline_bag(run: RunData, path: str | os.PathLike, *, phi: float = 0.0,
                       start_wall_ns: int = 1_700_000_000_000_000_000,
                       controller_parameters: Mapping[str, object] | None = None,
+                      plant_parameters: Mapping[str, object] | None = None,
                       options: WriterOptions | None = None) -> dict:
-    """Write ``run`` to ``path``; log_time = start_wall_ns + stamp (+1 µs per stage)."""
+    """Write ``run`` to ``path``; log_time = start_wall_ns + stamp (+1 µs per stage).
+    ``plant_parameters`` (flat, e.g. {"mode": "lockstep", "duration": 3.0,
+    "plant.period": 0.001}) are recorded as the /flexlink/plant node's."""
     w = BagWriter(path, options, overwrite=True)
     offered = [qos_yaml.profile(history="unknown", depth=0)]
     names = (T.JOINT_STATES, T.DEFLECTION_PROFILE, T.TORQUE_COMMAND, T.CONTROLLER_STATE,
@@ -47,6 +50,9 @@ def write_offline_bag(run: RunData, path: str | os.PathLike, *, phi: float = 0.0
                                             "xi_d": float(run.xi_d[0]) if len(run) else 0.0})
     w.add_metadata(PARAMETERS_METADATA, {"node": f"{T.NAMESPACE}/controller",
                                          "parameters": parameters_yaml(params)})
+    if plant_parameters is not None:
+        w.add_metadata(PARAMETERS_METADATA, {"node": f"{T.NAMESPACE}/plant",
+                                             "parameters": parameters_yaml(plant_parameters)})
     profile = {round(t * 1e9): i for i, t in enumerate(run.profile_t)}
     for k in range(len(run)):
         t_ns = round(float(run.t[k]) * 1e9)

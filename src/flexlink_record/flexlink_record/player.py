@@ -29,8 +29,15 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from . import ros_qos
+from .msg_types import (
+    JOINT_STATE,
+    TypeNotAllowed,
+    check_contract,
+    message_class,
+    same_definition,
+)
 from .reader import BagReader, RawMessage
-from .recorder import TopicFilter, message_class
+from .recorder import TopicFilter
 
 
 class PlayError(RuntimeError):
@@ -95,6 +102,7 @@ class Player:
                 raise ValueError(f"remap of {src}: not a topic of the bag")
         self.selected = [t for t, i in sorted(reader.topics.items())
                          if flt.matches(t) and i.message_count and i.schema is not None]
+        self.classes = self._classes(options.topics)
         if options.clock_hz and "/clock" in self.selected:
             self.selected.remove("/clock")
             self._say("the bag's /clock is not replayed: --clock publishes the bag time")
@@ -107,8 +115,7 @@ class Player:
         for t in self.selected:
             info = reader.topics[t]
             qos = ros_qos.offer_from_recorded(info.offered_qos_profiles, options.min_depth)
-            self.pubs[t] = node.create_publisher(message_class(info.type),
-                                                 options.remap.get(t, t), qos)
+            self.pubs[t] = node.create_publisher(self.classes[t], options.remap.get(t, t), qos)
         self.clock_pub = (node.create_publisher(Clock, "/clock", 10) if options.clock_hz
                           else None)
         self._answers = 0
@@ -117,8 +124,34 @@ class Player:
             answer = options.pace[1]
             offers = [i.qos_profile for i in node.get_publishers_info_by_topic(answer)]
             self.answer_sub = node.create_subscription(
-                message_class("sensor_msgs/msg/JointState"), answer, self._on_answer,
+                message_class(JOINT_STATE), answer, self._on_answer,
                 ros_qos.request_for_offers(offers, 1000), raw=True)
+
+    def _classes(self, named: frozenset[str]) -> dict[str, type]:
+        """The class of each selected topic, from the allowlist (msg_types) only, and only
+        where the bag's schema text defines that type as installed. A contract topic of
+        another type, or a topic named with --topics that fails, stops the replay
+        (PlayError, one line); any other failing topic is left out with a warning."""
+        wrong = check_contract({t: self.reader.topics[t].type for t in self.selected})
+        if wrong:
+            raise PlayError(f"{self.reader.path.name}: {wrong[0]}")
+        out: dict[str, type] = {}
+        for t in list(self.selected):
+            info = self.reader.topics[t]
+            try:
+                cls = message_class(info.type)
+                why = same_definition(info.type, info.schema.data.decode(errors="replace"))
+                if why is not None:
+                    raise TypeNotAllowed(why)
+            except TypeNotAllowed as e:
+                if t in named:
+                    raise PlayError(f"{t}: {e}") from None
+                self.selected.remove(t)
+                print(f"[replay] WARNING {t} is not replayed: {e}", file=sys.stderr,
+                      flush=True)
+                continue
+            out[t] = cls
+        return out
 
     def _on_answer(self, _data: Any) -> None:
         with self._cv:

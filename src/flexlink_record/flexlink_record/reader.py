@@ -25,6 +25,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_ros2.decoder import DecoderFactory
 
 from . import bag_metadata, qos_yaml
+from .losses import RECORD as LOSSES_RECORD
 from .storage import PARAMETERS_METADATA, RUN_METADATA
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -32,6 +33,10 @@ MAGIC = b"\x89MCAP0\r\n"
 
 class NotMcapError(ValueError):
     """The path is not an MCAP bag (one-line message)."""
+
+
+class BagContentError(ValueError):
+    """The bag is MCAP but what it holds cannot be used as asked (one-line message)."""
 
 
 @dataclass
@@ -76,6 +81,11 @@ def bag_file(path: str | os.PathLike) -> Path:
     return p
 
 
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip()
+    return text.splitlines()[0][:120] if text else ""
+
+
 class BagReader:
     """Everything a bag holds, read once; ``warnings`` lists what could not be read."""
 
@@ -104,15 +114,24 @@ class BagReader:
                                   record_size_limit=1 << 31)
             records = reader.records
             end = f.tell()  # end of the last complete record
+            first = True
             while True:
                 try:
                     record = next(records)
                 except StopIteration:
                     break
                 except Exception as e:  # a damaged file fails in many ways: report, stop
+                    if first:
+                        raise NotMcapError(
+                            f"{self.path}: not an MCAP bag: no valid header record after "
+                            f"the MCAP magic ({type(e).__name__})") from None
                     if not (isinstance(e, EndOfFile) and end == self.file_size):
                         self._torn(end, e)
                     break
+                if first and not isinstance(record, Header):
+                    raise NotMcapError(f"{self.path}: not an MCAP bag: the first record after "
+                                       f"the magic is a {type(record).__name__}, not a Header")
+                first = False
                 end = f.tell()
                 if isinstance(record, Chunk):
                     self._chunk(record)
@@ -212,20 +231,38 @@ class BagReader:
             yield RawMessage(by_channel[cid], log, pub, seq, data)
 
     def decoder(self, topic: str) -> Callable[[bytes], Any]:
-        """bytes → decoded message (mcap-ros2-support), from the topic's schema."""
+        """bytes → decoded message (mcap-ros2-support), from the topic's schema text (no
+        module is imported); a schema it cannot use raises BagContentError."""
         info = self.topics[topic]
         if info.schema is None:
-            raise ValueError(f"{topic}: no schema in the bag")
-        dec = self._decoders.decoder_for(info.message_encoding, info.schema)
+            raise BagContentError(f"{topic}: no schema in the bag")
+        try:
+            dec = self._decoders.decoder_for(info.message_encoding, info.schema)
+        except Exception as e:  # a crafted schema text fails the parser in many ways
+            raise BagContentError(f"{topic}: unusable schema {info.type!r}: "
+                                  f"{type(e).__name__}: {_first_line(e)}") from None
         if dec is None:
-            raise ValueError(f"{topic}: cannot decode {info.message_encoding!r} with schema "
-                             f"encoding {info.schema.encoding!r}")
+            raise BagContentError(f"{topic}: cannot decode {info.message_encoding!r} with "
+                                  f"schema encoding {info.schema.encoding!r}")
         return dec
 
     def decoded(self, topic: str, sort: bool = True) -> Iterator[tuple[RawMessage, Any]]:
+        """The topic's messages, decoded; one that does not decode with the schema is left
+        out and counted (one line in ``warnings`` once the iteration ends)."""
         dec = self.decoder(topic)
+        bad = 0
+        first = ""
         for m in self.messages([topic], sort=sort):
-            yield m, dec(m.data)
+            try:
+                msg = dec(m.data)
+            except Exception as e:  # CDR that does not match its schema
+                bad += 1
+                first = first or f"{type(e).__name__}: {_first_line(e)}"
+                continue
+            yield m, msg
+        if bad:
+            self.warnings.append(f"{topic}: {bad} messages do not decode with the bag's "
+                                 f"schema and are left out ({first})")
 
     def log_time_range(self) -> tuple[int, int]:
         if not self._messages:
@@ -250,6 +287,21 @@ class BagReader:
         for rec in self.metadata.get(RUN_METADATA, []):
             out.update(rec)
         return out
+
+    def recorded_losses(self) -> dict[str, dict[str, Any]] | None:
+        """The recorder's count of lost messages per topic (losses.py), or None if the bag
+        has no such record (not closed by the recorder, or written by another tool)."""
+        import yaml
+
+        recs = self.metadata.get(LOSSES_RECORD)
+        if not recs:
+            return None
+        try:
+            data = yaml.safe_load(recs[-1].get("losses", "")) or {}
+        except yaml.YAMLError as e:
+            self.warnings.append(f"unreadable {LOSSES_RECORD} record: {_first_line(e)}")
+            return None
+        return data if isinstance(data, dict) else None
 
     def node_parameters(self) -> dict[str, dict[str, Any]]:
         """{fully qualified node name: {parameter: value}} as recorded."""

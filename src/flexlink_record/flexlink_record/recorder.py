@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
 import threading
@@ -35,15 +34,10 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 
-from . import ros_qos
+from . import losses, ros_qos
+from .msg_types import contract_types, message_class
 from .schema import full_type, header_first, header_stamp_ns, message_definition
 from .storage import PARAMETERS_METADATA, RUN_METADATA, BagWriter, parameters_yaml
-
-
-def message_class(type_name: str) -> type:
-    """The Python class of "pkg/msg/Type"."""
-    pkg, iface, name = full_type(type_name).split("/")
-    return getattr(importlib.import_module(f"{pkg}.{iface}"), name)
 
 
 def is_hidden(topic: str) -> bool:
@@ -109,6 +103,7 @@ class _Topic:
     pending: list[tuple[int, int, bytes, int]] = field(default_factory=list)
     first_seen: float = 0.0
     last_try: float = 0.0
+    stamps: losses.StampSequence | None = None  # topics on the sample clock
 
 
 class Recording:
@@ -136,6 +131,7 @@ class Recording:
         self._thread = threading.Thread(target=self._run, name="recording", daemon=True)
         self.error: BaseException | None = None
         self.taken = 0
+        self.holes_logged = 5  # per topic; later holes are counted, summed up at close
 
     # -- set-up (node thread) -------------------------------------------------------------
     def subscribe(self, topic: str, type_name: str, offers: list[QoSProfile]) -> None:
@@ -147,13 +143,20 @@ class Recording:
         qos = ros_qos.request_for_offers(offers, self.depth)
         sub = self.node.create_subscription(msg_type, topic, _never, qos, raw=True,
                                             callback_group=self._group)
-        self._topics[topic] = _Topic(topic, type_name, sub, msg_type,
-                                     header_first(definition), definition)
+        first = header_first(definition)
+        self._topics[topic] = _Topic(topic, type_name, sub, msg_type, first, definition,
+                                     stamps=losses.StampSequence()
+                                     if first and losses.watched(topic) else None)
         self._changed = True
         self._wake.trigger()
 
     def subscribed(self) -> set[str]:
         return set(self._topics)
+
+    def sequences(self) -> dict[str, losses.StampSequence]:
+        """The stamp sequence of every topic on the sample clock that got a message."""
+        return {name: t.stamps for name, t in list(self._topics.items())
+                if t.stamps is not None and t.stamps.received}
 
     def matched(self) -> dict[str, int]:
         """Publishers each recording subscription is matched with (in the middleware)."""
@@ -243,6 +246,10 @@ class Recording:
                 pub = header_stamp_ns(data) if t.header_first else None
                 if pub is None:
                     pub = info.get("source_timestamp") or log_time
+                elif t.stamps is not None:
+                    skipped = t.stamps.observe(pub)
+                    if skipped and t.stamps.hole_count <= self.holes_logged:
+                        self._hole(t, skipped, pub)
                 seq = info.get("publication_sequence_number") or 0
                 if t.channel is None:
                     t.pending.append((log_time, pub, data, seq))
@@ -255,6 +262,13 @@ class Recording:
             if t.channel is not None:
                 self._write_pending(t)
         return n
+
+    def _hole(self, t: _Topic, skipped: int, stamp_ns: int) -> None:
+        more = (f"; further holes on {t.name} are counted and summed up at close"
+                if t.stamps.hole_count == self.holes_logged else "")
+        self.log(f"{t.name}: {skipped} message{'s' if skipped != 1 else ''} lost before the "
+                 f"one stamped {stamp_ns / 1e9:.6f} s (stamps skip {skipped + 1} periods)"
+                 f"{more}")
 
     def _register(self, t: _Topic, force: bool = False) -> None:
         """Create the topic's channel with its publishers' offered QoS; until the graph shows
@@ -353,21 +367,9 @@ class ParameterCollector:
 
 
 def presubscribe_topics(namespace: str) -> dict[str, str]:
-    """The contract's topics and types (flexlink_common.topics), fully qualified, plus the
-    ROS topics every graph has: subscribed at start, before any node publishes."""
-    from flexlink_common import topics as T
-
-    def q(name: str) -> str:
-        return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
-
-    js = "sensor_msgs/msg/JointState"
-    return {
-        q(T.JOINT_STATES): js, q(T.TORQUE_COMMAND): js, q(T.TORQUE_APPLIED): js,
-        q(T.CONTROLLER_STATE): js, q(T.FAULT_STATE): js, q(T.DEFLECTION_PROFILE): js,
-        q(T.LINK_SHAPE): "visualization_msgs/msg/Marker", q(T.CLOCK): "rosgraph_msgs/msg/Clock",
-        "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
-        "/rosout": "rcl_interfaces/msg/Log",
-    }
+    """The contract's topics and types (msg_types.contract_types), fully qualified, plus
+    the ROS topics every graph has: subscribed at start, before any node publishes."""
+    return contract_types(namespace)
 
 
 def discover(node: Node, flt: TopicFilter, have: Iterable[str]) -> list[tuple[str, str, list]]:

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -35,6 +36,7 @@ from rclpy.utilities import remove_ros_args
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, default_network_env
 from flexlink_common.params import read_parameters
 
+from . import losses
 from .recorder import (
     ParameterCollector,
     Recording,
@@ -42,7 +44,7 @@ from .recorder import (
     discover,
     presubscribe_topics,
 )
-from .storage import RUN_METADATA, BagWriter, WriterOptions, project_version
+from .storage import RUN_METADATA, BagWriter, WriteFailed, WriterOptions, project_version
 
 DEFAULTS: dict[str, Any] = {
     "output": "",               # the bag: NAME.mcap (a file) or a directory (rosbag2 layout)
@@ -145,6 +147,7 @@ class RecorderNode(Node):
                     self.recording.subscribe(topic, type_name, [])
         self.params = ParameterCollector(self, self.record_metadata, self._warn)
         self._matched: dict[str, int] = {}
+        self._refused: set[str] = set()
         self.recording.start()
         self.timer = self.create_timer(cfg["discovery_period"], self.look_at_graph)
         self.get_logger().info(
@@ -171,16 +174,20 @@ class RecorderNode(Node):
 
     def record_metadata(self, name: str, data: dict[str, str]) -> None:
         with self.recording.lock:
-            self.writer.add_metadata(name, data)
+            try:
+                self.writer.add_metadata(name, data)
+            except WriteFailed as e:  # ends the main loop; finish() says it
+                self.recording.error = self.recording.error or e
 
     def look_at_graph(self) -> None:
         with self.recording.graph_lock:
-            new = discover(self, self.filter, self.recording.subscribed())
+            new = discover(self, self.filter, self.recording.subscribed() | self._refused)
             for topic, type_name, offers in new:
                 try:
                     self.recording.subscribe(topic, type_name, offers)
-                except (LookupError, ValueError, ImportError, AttributeError) as e:
-                    self._warn(f"{topic} ({type_name}) cannot be recorded: {e}")
+                except (LookupError, ValueError) as e:  # TypeNotAllowed, no definition
+                    self._refused.add(topic)
+                    self._warn(f"{topic} ({type_name}) is not recorded: {e}")
             self.params.poll()
         for topic, n in self.recording.matched().items():
             if n != self._matched.get(topic, 0):
@@ -191,14 +198,37 @@ class RecorderNode(Node):
         """Take what is left, close the bag; returns the process exit code."""
         self.destroy_timer(self.timer)
         self.recording.stop()
+        if self.writer.failed is not None:
+            try:
+                self.writer.close()
+            except WriteFailed:
+                pass
+            print(f"[recorder] error: {self.writer.failed} ({self.writer.dropped} messages "
+                  "not written)", file=sys.stderr, flush=True)
+            return 1
+        seqs = self.recording.sequences()
+        lost = {topic: s.lost for topic, s in seqs.items()}
         custom = {"flexlink_version": self.run_meta["flexlink_version"],
-                  "scenario": self.scenario, "controller": self.params.controller or ""}
-        meta = self.writer.close(custom)
+                  "scenario": self.scenario, "controller": self.params.controller or "",
+                  "lost_messages": str(sum(n or 0 for n in lost.values()))}
+        try:
+            self.writer.add_metadata(losses.RECORD, {
+                "losses": yaml.safe_dump({t: s.as_dict() for t, s in seqs.items()},
+                                         sort_keys=True)})
+            meta = self.writer.close(custom)
+        except WriteFailed as e:
+            print(f"[recorder] error: {e}", file=sys.stderr, flush=True)
+            return 1
         counts = {t["topic_metadata"]["name"]: t["message_count"]
                   for t in meta["topics_with_message_count"]}
         self.get_logger().info(
             f"closed {self.writer.file_path}: {meta['message_count']} messages, "
             f"{os.path.getsize(self.writer.file_path)} bytes; per topic {counts}")
+        said = losses.summary_line(seqs)
+        if said:
+            self.get_logger().warning(f"lost messages (from the stamps): {said}")
+        else:
+            self.get_logger().info(f"no message lost (stamps of {sorted(seqs)} unbroken)")
         if self.recording.error is not None:
             self.get_logger().error(f"recording thread failed: {self.recording.error!r}")
             return 1

@@ -9,9 +9,11 @@ Recorded timing (log time) scaled by --rate; QoS from the recorded offered profi
 --clock publishes /clock with the bag's time (default 100 Hz) for nodes on sim time;
 --pace joint_states:torque_command publishes the next sample only once the node under
 test has answered the previous one (every sample delivered in order). Progress on stderr.
-Relative topic names are in the node's namespace (/flexlink). Exit codes: 0 done (or
-interrupted with SIGINT), 1 unreadable bag or a paced message without answer, 2 a bad
-option.
+Relative topic names are in the node's namespace (/flexlink). Message classes come from
+an allowlist (msg_types.py), never from the bag's schema names; a topic whose type is not
+allowed, or whose schema text is not the installed definition, is left out with a warning.
+Exit codes: 0 done (or interrupted with SIGINT), 1 unreadable bag, a contract topic of
+the wrong type, or a paced message without answer, 2 a bad option.
 """
 
 from __future__ import annotations
@@ -120,6 +122,9 @@ def main(args: Sequence[str] | None = None) -> int:
         try:
             player = Player(node, reader, _options(node, a),
                             progress=None if a.quiet else sys.stderr)
+        except PlayError as e:  # the bag's content: a wrong or refused type
+            print(f"[replay] {e}", file=sys.stderr, flush=True)
+            return 1
         except ValueError as e:
             print(f"[replay] configuration error: {e}", file=sys.stderr, flush=True)
             return EXIT_CONFIG

@@ -9,10 +9,13 @@ the metrics table of flexlink_study.metrics.compute_metrics and the figures of
 flexlink_study.figures.write_figures — the functions the offline study uses, so a recorded
 run and the offline study of the same scenario give the same numbers and figures.
 
-A truncated or damaged bag: what it holds is reported, with WARNING lines. A file that is
-not MCAP: one line on stderr, exit code 1. --compare exits 0 if the topic agrees sample by
-sample (within --tolerance), 1 if not. --params-out writes, per recorded node, a
---params-file YAML of the parameters it ran with.
+A truncated or damaged bag: what it holds is reported, with WARNING lines; holes in the
+samples and a run cut before the plant's duration are INCOMPLETE lines, and every metric
+whose window they touch is refused: "(hole)" or "(truncated)" in the table, null in the
+JSON (integrity.py). A file that is not MCAP, or garbage after the magic, or a contract
+topic of the wrong type: one line on stderr, exit code 1. --compare exits 0 if the topic
+agrees sample by sample (within --tolerance), 1 if not. --params-out writes, per recorded
+node, a --params-file YAML of the parameters it ran with.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import yaml
 
 from .compare import compare, comparison_dict
 from .info import format_summary, summarize
-from .reader import BagReader, NotMcapError
+from .reader import BagContentError, BagReader, NotMcapError
 from .rundata_bag import run_data
 
 EXIT_UNREADABLE = 1
@@ -98,6 +101,18 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def refusals(run: Any, metrics: dict[str, Any]) -> dict[str, str]:
+    """{metric: "hole" | "truncated"} for the metrics the run's integrity does not back."""
+    whole = run.meta["integrity"]
+    end = float(run.t[-1]) if len(run) else 0.0
+    out = {}
+    for name in metrics:
+        why = whole.refusal(name, end)
+        if why is not None:
+            out[name] = why
+    return out
+
+
 def _open(path: str) -> BagReader | None:
     try:
         return BagReader(path)
@@ -117,7 +132,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         for r in (first, second):
             for w in r.warnings:
                 print(f"WARNING    {w}")
-        c = compare(first, second, a.topic)
+        try:
+            c = compare(first, second, a.topic)
+        except BagContentError as e:
+            print(f"report: {e}", file=sys.stderr)
+            return EXIT_UNREADABLE
         print(c.text())
         same = c.identical(a.tolerance)
         print("IDENTICAL" if same else "DIFFERENT")
@@ -138,14 +157,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         entry: dict[str, Any] = {"summary": s.as_dict()}
         try:
             run = run_data(r)
+        except BagContentError as e:
+            print(f"report: {e}", file=sys.stderr)
+            return EXIT_UNREADABLE
         except ValueError as e:
             print(f"run        not a run of the flexlink graph: {e}")
             run = None
         if run is not None:
             runs.append(run)
             labels.append(r.path.stem)
-            for w in run.meta["warnings"][len(r.warnings):]:
+            for w in run.meta["warnings"][len(s.warnings):]:
                 print(f"WARNING    {w}")
+            for w in run.meta["integrity"].describe():
+                print(f"INCOMPLETE {w}")
+            entry["integrity"] = run.meta["integrity"].as_dict()
             print(f"run        {len(run)} samples of {run.controller}, "
                   f"t = {run.t[0] if len(run) else 0:.3f} .. {run.t[-1] if len(run) else 0:.3f} s")
         if a.params_out:
@@ -174,8 +199,17 @@ def _analyse(runs: list, labels: list[str], a: argparse.Namespace, readers: list
         except Exception as e:  # the study's code on a recorded run: say which, exit 1
             print(f"report: metrics failed: {type(e).__name__}: {e}", file=sys.stderr)
             return 1
-        print(metrics_table(labels, metrics))
-        out["metrics"] = dict(zip(labels, metrics, strict=True))
+        refused = [refusals(run, m) for run, m in zip(runs, metrics, strict=True)]
+        shown = [{k: (f"({why[k]})" if k in why else v) for k, v in m.items()}
+                 for m, why in zip(metrics, refused, strict=True)]
+        print(metrics_table(labels, shown))
+        for label, why in zip(labels, refused, strict=True):
+            if why:
+                print(f"REFUSED    {label}: {', '.join(sorted(why))}: computed across a hole "
+                      "or past the end of a cut run (see INCOMPLETE above)")
+        out["metrics"] = {lb: {k: (None if k in why else v) for k, v in m.items()}
+                          for lb, m, why in zip(labels, metrics, refused, strict=True)}
+        out["refused"] = dict(zip(labels, refused, strict=True))
     if a.no_figures:
         return 0
     try:

@@ -8,7 +8,10 @@ back with flexlink_common.topics' own layout functions (the decoded messages hav
 fields of sensor_msgs/JointState), times converted with flexlink_sim.timebase.seconds.
 
 A sample whose answers are not all in the bag (typically the last one, in flight when the
-graph stopped) is left out and counted in ``meta["incomplete_samples"]``.
+graph stopped) is left out and counted in ``meta["incomplete_samples"]``. Holes and
+truncation are in ``meta["integrity"]`` (integrity.py); the time mode, from the plant's
+recorded ``mode`` parameter, in ``meta["time_mode"]``. A contract topic of another type
+(a std_msgs/String on joint_states) raises BagContentError, one line.
 """
 
 from __future__ import annotations
@@ -22,7 +25,9 @@ from flexlink_common import topics as T
 from flexlink_sim.timebase import seconds
 from flexlink_study.rundata import RunData
 
-from .reader import BagReader
+from . import integrity
+from .msg_types import contract_problems
+from .reader import BagContentError, BagReader
 
 ANSWERS = (T.TORQUE_COMMAND, T.TORQUE_APPLIED, T.CONTROLLER_STATE, T.FAULT_STATE)
 
@@ -82,6 +87,27 @@ def controller_parameters(reader: BagReader) -> tuple[str | None, dict[str, Any]
     return None, {}
 
 
+PLANT_MODES = ("realtime", "lockstep")
+
+
+def plant_parameters(reader: BagReader) -> tuple[str | None, dict[str, Any]]:
+    """(node name, parameters) of the plant or hardware driver: the node whose ``mode``
+    parameter is one of PLANT_MODES."""
+    for node, values in reader.node_parameters().items():
+        if values.get("mode") in PLANT_MODES:
+            return node, values
+    return None, {}
+
+
+def time_mode(reader: BagReader) -> str:
+    """The run's time mode, read from the plant's (or driver's) recorded ``mode``
+    parameter; never guessed from which topics the bag holds."""
+    node, values = plant_parameters(reader)
+    if node is None:
+        return "unknown (no plant or driver parameters in the bag)"
+    return f"{values['mode']} ({node} parameter mode)"
+
+
 def _xi_d_changes(reader: BagReader, node: str | None) -> list[tuple[int, float]]:
     """(stamp ns, value) of every change of the controller's xi_d on /parameter_events."""
     if node is None or "/parameter_events" not in reader.topics:
@@ -99,7 +125,13 @@ def _xi_d_changes(reader: BagReader, node: str | None) -> list[tuple[int, float]
 
 def run_data(reader: BagReader) -> RunData:
     """The bag as a RunData; ``meta`` says where it came from and what was left out."""
+    wrong = contract_problems({t: (i.type, i.schema.data.decode(errors="replace"))
+                               for t, i in reader.topics.items()
+                               if i.message_count and i.schema is not None})
+    if wrong:
+        raise BagContentError(f"{reader.path.name}: {wrong[0]}")
     warnings: list[str] = list(reader.warnings)
+    n_read = len(reader.warnings)
     js_topic = find_topic(reader, T.JOINT_STATES)
     if js_topic is None:
         raise ValueError(f"{reader.path.name}: no {T.JOINT_STATES} messages: not a run of "
@@ -166,6 +198,9 @@ def run_data(reader: BagReader) -> RunData:
             profile_t = np.array([seconds(k) for k in ks], dtype=float)
             profile_nu = np.asarray(prof[ks[0]][0], dtype=float)
             profile_c = np.array([prof[k][1] for k in ks], dtype=float)
+    _, plant = plant_parameters(reader)
+    whole = integrity.check(t, plant, reader.finalized)
+    warnings.extend(reader.warnings[n_read:])  # what decoding found
     S = samples
     A = answers
     return RunData(
@@ -180,7 +215,8 @@ def run_data(reader: BagReader) -> RunData:
               "flexlink_version": run_meta.get("flexlink_version", ""),
               "git_commit": run_meta.get("git_commit", ""),
               "controller_node": node, "parameters": reader.node_parameters(),
-              "run": run_meta, "incomplete_samples": incomplete, "warnings": warnings},
+              "run": run_meta, "incomplete_samples": incomplete, "warnings": warnings,
+              "integrity": whole, "time_mode": time_mode(reader)},
     )
 
 

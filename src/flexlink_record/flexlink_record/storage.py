@@ -95,8 +95,19 @@ def resolve_output(path: str | os.PathLike) -> tuple[Path, Path | None]:
     return p / f"{p.name}_0.mcap", p
 
 
+class WriteFailed(RuntimeError):
+    """The bag could not be written (disk full, file size limit, I/O error): one line
+    saying so and what the file still holds. The writer writes nothing more."""
+
+
 class BagWriter:
-    """One MCAP bag being written; every method is called from one thread at a time."""
+    """One MCAP bag being written; every method is called from one thread at a time.
+
+    The first failed write (an OSError: ENOSPC, EFBIG, EIO) raises :class:`WriteFailed`;
+    from then on every call is a no-op (messages are counted in ``dropped``) and
+    :meth:`close` only closes the descriptor: the file keeps its complete chunks, which
+    reader.py reads, and a torn tail, which it reports.
+    """
 
     def __init__(self, path: str | os.PathLike, options: WriterOptions | None = None,
                  overwrite: bool = False) -> None:
@@ -128,6 +139,10 @@ class BagWriter:
         self._end_ns = 0
         self.bytes_in = 0
         self.closed = False
+        self.failed: WriteFailed | None = None
+        self.dropped = 0
+        self._flushed_messages = 0  # messages in chunks handed to the kernel
+        self._written = 0
 
     # -- layout -------------------------------------------------------------------------
     def add_topic(self, name: str, type_name: str,
@@ -149,10 +164,33 @@ class BagWriter:
         self._topics[channel_id] = TopicRecord(name, type_name, profiles, type_hash)
         return channel_id
 
+    def _failed(self, e: OSError) -> WriteFailed:
+        if self.failed is None:
+            self.failed = WriteFailed(
+                f"cannot write {self.file_path}: {e.strerror or e} (after "
+                f"{self._safe_size()} bytes); the bag keeps the {self._flushed_messages} "
+                "messages of its complete chunks, the rest is lost")
+        return self.failed
+
+    def _safe_size(self) -> int:
+        try:
+            return os.path.getsize(self.file_path)
+        except OSError:
+            return 0
+
     def write(self, channel_id: int, log_time: int, publish_time: int, data: bytes,
               sequence: int = 0) -> None:
-        self._writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
-                                 publish_time=publish_time, sequence=sequence & 0xFFFFFFFF)
+        if self.failed is not None:
+            self.dropped += 1
+            return
+        try:
+            self._writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
+                                     publish_time=publish_time,
+                                     sequence=sequence & 0xFFFFFFFF)
+        except OSError as e:
+            self.dropped += 1
+            raise self._failed(e) from None
+        self._written += 1
         self._topics[channel_id].message_count += 1
         if self._start_ns is None or log_time < self._start_ns:
             self._start_ns = log_time
@@ -171,14 +209,26 @@ class BagWriter:
 
     def flush(self) -> None:
         """Close the open chunk and hand everything written so far to the kernel."""
-        self._writer.flush()
+        if self.failed is not None:
+            return
+        try:
+            self._writer.flush()
+            self._stream.flush()
+        except OSError as e:
+            raise self._failed(e) from None
+        self._flushed_messages = self._written
         self._pending = 0
         self._last_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """An MCAP Metadata record (written at once, between chunks)."""
-        self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
-        self._stream.flush()
+        if self.failed is not None:
+            return
+        try:
+            self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+            self._stream.flush()
+        except OSError as e:
+            raise self._failed(e) from None
 
     # -- state --------------------------------------------------------------------------
     def counts(self) -> dict[str, int]:
@@ -197,6 +247,19 @@ class BagWriter:
         bag metadata map."""
         if self.closed:
             raise RuntimeError("bag already closed")
+        if self.failed is None:
+            try:
+                return self._close(custom_data)
+            except OSError as e:
+                self._failed(e)
+        self.closed = True
+        try:
+            self._stream.close()  # the raw file is closed even when the flush fails
+        except OSError:
+            pass
+        raise self.failed
+
+    def _close(self, custom_data: Mapping[str, str] | None) -> dict[str, Any]:
         start = self._start_ns or 0
         meta = bag_metadata.bag_metadata(
             list(self._topics.values()), self.file_path.name, start, self._end_ns,
