@@ -1,5 +1,6 @@
 # Source me: the project's environment (venv, colcon install, localhost-only DDS).
-# Discovery stays on this machine unless the caller already chose otherwise.
+# Discovery and every DDS socket stay on this machine (the loopback Fast DDS profile)
+# unless the caller already chose otherwise (docs/network.md).
 _flexlink_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export FLEXLINK_ROOT="$_flexlink_root"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
@@ -19,5 +20,7 @@ if [ -f "$_flexlink_root/ros2_ws/install/setup.bash" ]; then
   done
   export PATH
   unset _d
+  # DDS listens on loopback only (flexlink_common/network.py; FLEXLINK_NETWORK=1 opts out)
+  eval "$(python -m flexlink_common.network 2>/dev/null)"
 fi
 unset _flexlink_root

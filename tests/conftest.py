@@ -5,7 +5,10 @@ import os
 import pytest
 from ros_harness import allocate_domain
 
+from flexlink_common.network import network_env
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+network_env(os.environ)  # this process's own nodes listen on loopback only too
 os.environ["MPLBACKEND"] = "Agg"
 
 

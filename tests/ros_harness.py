@@ -3,8 +3,9 @@
 * :func:`allocate_domain` takes a ROS_DOMAIN_ID nobody else on this machine holds (an
   exclusive lock file per id under /tmp), so tests run in parallel (or by several
   developers at once) never cross-talk.
-* :func:`ros_env` is the environment a node process gets: localhost-only discovery, that
-  domain, the colcon install on PYTHONPATH/AMENT_PREFIX_PATH.
+* :func:`ros_env` is the environment a node process gets: localhost-only discovery and
+  the loopback-only Fast DDS profile (flexlink_common.network), that domain, the colcon
+  install on PYTHONPATH/AMENT_PREFIX_PATH.
 * :func:`executable` finds ros2_ws/install/<pkg>/lib/<pkg>/<exe>, where `ros2 run` looks.
 * :class:`NodeProcess` starts one, captures its output to a file, stops it with SIGINT
   and a bounded wait.
@@ -19,6 +20,8 @@ import signal
 import subprocess
 import time
 from pathlib import Path
+
+from flexlink_common.network import network_env
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / "ros2_ws" / "install"
@@ -51,6 +54,7 @@ def ros_env(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    network_env(env)  # the loopback-only profile (and the range it needs)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env["PYTHONUNBUFFERED"] = "1"
     env["MPLBACKEND"] = "Agg"

@@ -3,12 +3,16 @@
 * 1 kHz real time: every published message is in the bag (count per topic), values equal,
   the discovered topic too, the publisher node's parameters in the run metadata;
 * SIGKILL in the middle of a run: the bag is read (a warning, not a traceback), and holds
-  an unbroken prefix of what was published, all but at most the last flush period;
+  an unbroken prefix of what was published, at least all it was seen to hold before;
+* holes in the stamps and a SIGSTOP stall: every lost sample counted, per topic;
+* a full disk (RLIMIT_FSIZE): one line, exit 1, the complete chunks readable;
 * bad options and parameters stop it at start with exit code 2 and a message naming them.
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import threading
 import time
@@ -60,15 +64,28 @@ class Source:
         missing = [k for k, p in self.pubs.items() if not p.get_subscription_count()]
         raise AssertionError(f"recorder never subscribed to {missing}")
 
-    def publish(self, n: int | None, rate: float = 1000.0) -> None:
+    def wait_matched_topics(self, keys: tuple[str, ...], timeout: float = 20.0) -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if all(self.pubs[k].get_subscription_count() >= 1 for k in keys):
+                time.sleep(0.3)  # discovery of the reverse direction settles
+                return
+            time.sleep(0.05)
+        raise AssertionError(f"recorder never subscribed to {keys}")
+
+    def publish(self, n: int | None, rate: float = 1000.0, skip: frozenset = frozenset(),
+                start: int = 0) -> None:
+        """Samples start..start+n-1 (n None: until stopped); joint_states leaves out the
+        samples in ``skip`` (a hole the recorder must see)."""
         period = 1.0 / rate
         t0 = time.perf_counter()
-        k = 0
-        while (n is None or k < n) and not self.stop.is_set():
+        k = start
+        while (n is None or k < start + n) and not self.stop.is_set():
             t_ns = k * 1_000_000
-            self.pubs["js"].publish(T.joint_states_msg(T.SensorSample(
-                t_ns, 0.001 * k, 0.5, -1e-4 * k, 0.0, 0.01 * k)))
-            self.count["js"] += 1
+            if k not in skip:
+                self.pubs["js"].publish(T.joint_states_msg(T.SensorSample(
+                    t_ns, 0.001 * k, 0.5, -1e-4 * k, 0.0, 0.01 * k)))
+                self.count["js"] += 1
             self.pubs["tc"].publish(T.torque_msg(t_ns, -0.002 * k))
             self.count["tc"] += 1
             self.pubs["clock"].publish(Clock(clock=T.stamp_from_ns(t_ns)))
@@ -77,7 +94,7 @@ class Source:
                 self.pubs["extra"].publish(T.link_shape_msg(t_ns, [0.0, 0.5], [0.0, 1e-3 * k]))
                 self.count["extra"] += 1
             k += 1
-            delay = t0 + k * period - time.perf_counter()
+            delay = t0 + (k - start) * period - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
 
@@ -147,40 +164,141 @@ def test_1khz_run_loses_nothing(tmp_path, domain):
     assert vals == [-0.002 * k for k in range(2000)]
 
 
+def _count_in_file(bag, topic: str = "/flexlink/joint_states") -> int:
+    try:
+        info = BagReader(bag).topics.get(topic)
+    except ValueError:  # nothing but the magic yet
+        return 0
+    return info.message_count if info else 0
+
+
 def test_sigkill_leaves_a_readable_prefix(tmp_path, domain):
+    """Counts, not times: the 1500 samples the file is seen to hold before the kill are
+    all read back after it, in an unbroken prefix with whatever else made it."""
     bag = tmp_path / "killed.mcap"
     rec = _recorder(tmp_path, domain, "--output", str(bag), "--flush-period", "0.25",
                     "--topics", "joint_states")
     src = Source(domain)
-    pub = threading.Thread(target=src.publish, args=(None,), daemon=True)
     try:
         end = time.monotonic() + 20
         while src.pubs["js"].get_subscription_count() < 1 and time.monotonic() < end:
             time.sleep(0.05)
         time.sleep(0.3)
-        pub.start()
-        time.sleep(1.5)
+        src.publish(1500)
+        end = time.monotonic() + 30  # a bound on waiting, not an assertion on time
+        while _count_in_file(bag) < 1500 and time.monotonic() < end:
+            time.sleep(0.05)
+        flushed = _count_in_file(bag)
+        src.publish(300, rate=1e5, start=1500)  # in flight when the recorder dies
         rec.kill()
         published = src.count["js"]
-        src.stop.set()
-        pub.join()
     finally:
         rec.stop()
         src.close()
+    assert flushed == 1500
     b = BagReader(bag)
     assert not b.finalized and b.warnings
     n = b.topics["/flexlink/joint_states"].message_count
     stamps = [m.publish_time for m in b.messages(["/flexlink/joint_states"])]
     assert stamps == [k * 1_000_000 for k in range(n)]
-    # at most the last flush period (+ scheduling slack on a loaded machine) is lost
-    assert published - 1000 * (0.25 + 0.5) <= n <= published, (n, published)
+    assert flushed <= n <= published == 1800, (n, published)
     assert set(b.topics) == {"/flexlink/joint_states"}
     out = subprocess.run([str(executable("flexlink_record", "report")), str(bag),
                           "--no-figures"], capture_output=True, text=True, timeout=60,
                          env=ros_env(domain))
     assert out.returncode == 0, out.stderr
     assert "WARNING" in out.stdout and "Traceback" not in out.stdout + out.stderr
-    assert "NOT CLOSED" in out.stdout
+    assert "NOT CLOSED" in out.stdout and "no loss record" in out.stdout
+
+
+def test_lost_messages_are_counted_from_the_stamps(tmp_path, domain):
+    """Holes the source leaves in joint_states (100 + 10 samples), then a recorder
+    stalled by SIGSTOP for 2 s at 1 kHz: the bag's loss record and the log count every
+    sample not in the bag (published - recorded), per topic, whatever the stall cost."""
+    bag = tmp_path / "lossy.mcap"
+    rec = _recorder(tmp_path, domain, "--output", str(bag), "--topics", "joint_states",
+                    "torque_command")
+    src = Source(domain)
+    try:
+        src.wait_matched_topics(("js", "tc"))
+        src.publish(2000, skip=frozenset(range(500, 600)) | frozenset(range(1200, 1210)))
+        os.kill(rec.proc.pid, signal.SIGSTOP)
+        try:
+            src.publish(2000, start=2000)
+        finally:
+            os.kill(rec.proc.pid, signal.SIGCONT)
+        src.publish(500, start=4000)
+        time.sleep(0.5)
+    finally:
+        code = rec.stop(timeout=30)
+        src.close()
+    log = rec.log_path.read_text()
+    assert code == 0, log
+    b = BagReader(bag)
+    lost = b.recorded_losses()
+    js, tc = lost["/flexlink/joint_states"], lost["/flexlink/torque_command"]
+    n_js = b.topics["/flexlink/joint_states"].message_count
+    n_tc = b.topics["/flexlink/torque_command"].message_count
+    assert js["received"] == n_js and tc["received"] == n_tc
+    # every sample published (0..4499, less the 110 never sent) is in the bag or counted
+    assert js["lost"] + js["head_missing"] == 4500 - n_js >= 110
+    assert tc["lost"] + tc["head_missing"] == 4500 - n_tc
+    assert js["period_ns"] == 1_000_000 and js["first_holes_ns"][0] == [499_000_000,
+                                                                         600_000_000]
+    assert "/flexlink/joint_states: 100 messages lost before the one stamped 0.600000 s" \
+        in log
+    assert "10 messages lost before the one stamped 1.210000 s" in log
+    assert f"lost messages (from the stamps): /flexlink/joint_states {js['lost']}" in log
+    meta = b.rosbag2_metadata()
+    assert int(meta["custom_data"]["lost_messages"]) == js["lost"] + tc["lost"]
+    out = subprocess.run([str(executable("flexlink_record", "report")), str(bag),
+                          "--no-figures"], capture_output=True, text=True, timeout=60,
+                         env=ros_env(domain))
+    assert f"lost       /flexlink/joint_states {js['lost']}" in out.stdout, out.stdout
+
+
+def test_full_disk_is_one_line_a_readable_bag_and_exit_1(tmp_path, domain):
+    """RLIMIT_FSIZE (what a full disk does to write(): EFBIG here, ENOSPC there): the
+    recorder says so in one line, exits 1, and the file holds every complete chunk."""
+    import resource
+
+    bag = tmp_path / "full.mcap"
+    limit = 200_000
+
+    def small_disk() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    log_path = tmp_path / "full.log"
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(
+            [str(executable("flexlink_record", "recorder")), "--output", str(bag),
+             "--topics", "joint_states", "--compression", "none", "--chunk-size", "16384"],
+            env=ros_env(domain), stdout=log, stderr=subprocess.STDOUT,
+            preexec_fn=small_disk)
+    src = Source(domain)
+    try:
+        src.wait_matched_topics(("js",))
+        sent = threading.Thread(target=src.publish, args=(None,), daemon=True)
+        sent.start()
+        code = proc.wait(timeout=60)  # it ends by itself once the file is full
+        src.stop.set()
+        sent.join()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        src.close()
+    out = log_path.read_text()
+    assert code == 1, out
+    assert "Traceback" not in out
+    (line,) = [ln for ln in out.splitlines() if ln.startswith("[recorder]")]
+    assert "cannot write" in line and "File too large" in line
+    kept = int(line.split("(at least ")[1].split(")")[0])
+    assert kept > 0
+    assert bag.stat().st_size <= limit
+    b = BagReader(bag)
+    assert not b.finalized and b.warnings
+    stamps = [m.publish_time for m in b.messages(["/flexlink/joint_states"])]
+    assert len(stamps) >= kept and stamps == [k * 1_000_000 for k in range(len(stamps))]
 
 
 def test_bad_configuration_stops_with_exit_2(tmp_path, domain):

@@ -11,7 +11,8 @@ Stopping is SIGINT, then a bounded wait (SIGKILL after --stop-timeout). Each nod
 reported; the runner exits 1 if any node failed (non-zero exit, killed, or ended early),
 2 for a bad option.
 
-Discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
+Discovery and every DDS socket stay on this machine (the loopback-only Fast DDS profile of
+flexlink_common.network) unless FLEXLINK_NETWORK=1, a profile of one's own or
 --discovery-range says otherwise; ROS_DOMAIN_ID is --domain-id, else the environment's,
 else 42.
 """
@@ -28,6 +29,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO
+
+from flexlink_common.network import network_env
 
 from .graph import (
     DEFAULT_DOMAIN_ID,
@@ -207,6 +210,7 @@ def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespac
 def graph_env(a: argparse.Namespace) -> dict[str, str]:
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = a.discovery_range or "LOCALHOST"
+    network_env(env)  # loopback-only transport unless FLEXLINK_NETWORK or a profile of one's own
     if a.domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(a.domain_id)
     env.setdefault("ROS_DOMAIN_ID", str(DEFAULT_DOMAIN_ID))

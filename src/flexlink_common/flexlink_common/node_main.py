@@ -31,6 +31,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 
+from .network import network_env
+
 EXIT_CONFIG = 2
 EXIT_FAILURE = 1
 EXECUTORS = ("events", "single")
@@ -41,8 +43,9 @@ class ConfigError(ValueError):
 
 
 def default_network_env() -> None:
-    """Keep DDS discovery on this machine unless the user chose otherwise."""
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    """Keep DDS on this machine unless the user chose otherwise: the loopback-only Fast DDS
+    profile and its discovery range (flexlink_common.network), before rclpy starts."""
+    network_env(os.environ)
 
 
 def make_executor(kind: str, context: rclpy.context.Context | None = None):  # noqa: ANN201

@@ -203,8 +203,8 @@ class RecorderNode(Node):
                 self.writer.close()
             except WriteFailed:
                 pass
-            print(f"[recorder] error: {self.writer.failed} ({self.writer.dropped} messages "
-                  "not written)", file=sys.stderr, flush=True)
+            print(f"[recorder] error: {self.writer.failed} ({self.writer.unwritten} messages "
+                  "taken were not written)", file=sys.stderr, flush=True)
             return 1
         seqs = self.recording.sequences()
         lost = {topic: s.lost for topic, s in seqs.items()}

@@ -168,8 +168,8 @@ class BagWriter:
         if self.failed is None:
             self.failed = WriteFailed(
                 f"cannot write {self.file_path}: {e.strerror or e} (after "
-                f"{self._safe_size()} bytes); the bag keeps the {self._flushed_messages} "
-                "messages of its complete chunks, the rest is lost")
+                f"{self._safe_size()} bytes); the bag keeps the messages of its complete "
+                f"chunks (at least {self._flushed_messages}), the rest is lost")
         return self.failed
 
     def _safe_size(self) -> int:
@@ -231,6 +231,12 @@ class BagWriter:
             raise self._failed(e) from None
 
     # -- state --------------------------------------------------------------------------
+    @property
+    def unwritten(self) -> int:
+        """Messages given to :meth:`write` that are not in a complete chunk of the file
+        (after a failure: the open chunk's and every one since)."""
+        return self._written - self._flushed_messages + self.dropped
+
     def counts(self) -> dict[str, int]:
         return {t.name: t.message_count for t in self._topics.values()}
 
