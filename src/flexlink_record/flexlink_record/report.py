@@ -3,6 +3,7 @@
     report BAG [BAG ...] [--out DIR] [--no-figures] [--json FILE]
     report --compare FIRST SECOND [--topic torque_command] [--tolerance 0]
     report BAG --params-out DIR
+    report BAG --export mat|parquet|csv --output PATH
 
 For each bag: the info summary (info.py); then the run as a RunData (rundata_bag.py),
 the metrics table of flexlink_study.metrics.compute_metrics and the figures of
@@ -31,6 +32,7 @@ from typing import Any
 import yaml
 
 from .compare import compare, comparison_dict
+from .export import FORMATS
 from .info import format_summary, summarize
 from .reader import BagContentError, BagReader, NotMcapError
 from .rundata_bag import run_data
@@ -50,9 +52,16 @@ def parse(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--topic", default="torque_command", help="topic for --compare")
     p.add_argument("--tolerance", type=float, default=0.0)
     p.add_argument("--params-out", type=Path, help="write each node's recorded parameters")
+    p.add_argument("--export", choices=FORMATS,
+                   help="write every signal of the bag on one time base (export.py)")
+    p.add_argument("--output", type=Path, help="the file --export writes")
     a = p.parse_args(list(argv))
     if not a.bags and not a.compare:
         p.error("give one or more bags, or --compare FIRST SECOND")
+    if a.export and (len(a.bags) != 1 or a.output is None or a.compare):
+        p.error("--export takes one bag and --output PATH")
+    if a.output is not None and not a.export:
+        p.error("--output goes with --export mat|parquet|csv")
     return a
 
 
@@ -143,6 +152,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if a.json:
             a.json.write_text(json.dumps(comparison_dict(c), indent=1))
         return 0 if same else 1
+    if a.export:
+        return _export(a)
     readers = []
     for path in a.bags:
         r = _open(path)
@@ -184,6 +195,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     if a.json:
         a.json.write_text(json.dumps(out, indent=1, default=str))
     return code
+
+
+def _export(a: argparse.Namespace) -> int:
+    from .export import write
+
+    r = _open(a.bags[0])
+    if r is None:
+        return EXIT_UNREADABLE
+    try:
+        run = run_data(r)
+    except ValueError as e:  # BagContentError, or not a run of the graph
+        print(f"report: {e}", file=sys.stderr)
+        return EXIT_UNREADABLE
+    for w in run.meta["warnings"]:
+        print(f"WARNING    {w}")
+    for w in run.meta["integrity"].describe():
+        print(f"INCOMPLETE {w}")
+    try:
+        sig = write(run, a.output, a.export)
+    except OSError as e:
+        print(f"report: cannot write {a.output}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_UNREADABLE
+    print(f"export     {a.output} ({a.export}): {len(run)} samples x {len(sig)} signals")
+    return 0
 
 
 def _analyse(runs: list, labels: list[str], a: argparse.Namespace, readers: list[BagReader],

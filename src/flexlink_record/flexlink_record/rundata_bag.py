@@ -184,10 +184,13 @@ def run_data(reader: BagReader) -> RunData:
     if fs is not None:
         U = col(lambda k: fs[k].get("U", math.nan))
         fault_active = np.array([fs[k].get("active", 0.0) > 0.5 for k in complete], dtype=bool)
+        fault_values = {nm: col(lambda k, nm=nm: fs[k].get(nm, math.nan))
+                        for nm in T.FAULT_STATE_NAMES if nm not in ("active", "U")}
     else:
         warnings.append(f"no {T.FAULT_STATE} in the bag: U is NaN, no fault is shaded")
         U = np.full(n, math.nan)
         fault_active = np.zeros(n, dtype=bool)
+        fault_values = {}
     xi_d = _xi_d_series(cs, complete, params, _xi_d_changes(reader, node), warnings)
     prof_topic = find_topic(reader, T.DEFLECTION_PROFILE)
     profile_t, profile_nu, profile_c = np.empty(0), np.empty(0), np.empty((0, 0))
@@ -216,7 +219,8 @@ def run_data(reader: BagReader) -> RunData:
               "git_commit": run_meta.get("git_commit", ""),
               "controller_node": node, "parameters": reader.node_parameters(),
               "run": run_meta, "incomplete_samples": incomplete, "warnings": warnings,
-              "integrity": whole, "time_mode": time_mode(reader)},
+              "integrity": whole, "time_mode": time_mode(reader),
+              "fault_values": fault_values},
     )
 
 
