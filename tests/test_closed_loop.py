@@ -64,20 +64,20 @@ def test_without_faults_diftc_drives_U_b_to_zero_and_xi_e_decays_as_U_b_zero_imp
 
 
 def test_same_scenario_and_seed_give_identical_results():
-    inj = {"faults": {"kind": "random", "seed": 7, "horizon": 2.0}}
+    inj = {"faults": {"kind": "random", "random": {"seed": 7, "horizon": 2.0}}}
     a = run(Scenario(controller="diftc", injector=inj, duration=2.0))
     b = run(Scenario(controller="diftc", injector=inj, duration=2.0))
     for name in ("xi", "c_l", "u", "varpi"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert a.fault_active.any()
-    inj2 = {"faults": {"kind": "random", "seed": 8, "horizon": 2.0}}
+    inj2 = {"faults": {"kind": "random", "random": {"seed": 8, "horizon": 2.0}}}
     c = run(Scenario(controller="diftc", injector=inj2, duration=2.0))
     assert not np.array_equal(a.varpi, c.varpi)
 
 
 def test_stuck_actuator_is_what_diftc_cannot_handle():
     """Remark 7: a stuck actuator is outside DIFTC's fault model (16)."""
-    inj = {"faults": {"kind": "stuck", "intervals": [[0.5, 3.0]]}}
+    inj = {"faults": {"kind": "stuck", "stuck": {"t_s": [0.5], "t_e": [3.0]}}}
     r = run(Scenario(controller="diftc", injector=inj, duration=3.0))
     during = (r.t >= 0.5) & (r.t < 3.0)
     assert np.ptp(r.varpi[during]) == 0.0  # ϖ frozen whatever u does

@@ -1,36 +1,16 @@
-"""Gains: the YAML file equals the dataclass defaults; validation refuses bad values by name."""
+"""Gains: the paper's values; validation refuses bad values by name."""
 
 import math
-from dataclasses import fields
-from pathlib import Path
 
 import pytest
-import yaml
 
-from flexlink_control.factory import CONTROLLERS
 from flexlink_control.gains import (
-    GAINS,
     BcGains,
     DiftcGains,
     FtcGains,
     PdcGains,
-    load_gains,
-    to_dict,
     validate_gains,
 )
-
-YAML = Path(__file__).resolve().parents[1] / "src/flexlink_control/config/gains.yaml"
-
-
-def test_yaml_equals_dataclass_defaults():
-    raw = yaml.safe_load(YAML.read_text())
-    assert tuple(raw) == CONTROLLERS == tuple(GAINS)
-    for name, cls in GAINS.items():
-        assert raw[name] == to_dict(cls()), name
-
-
-def test_load_gains_returns_validated_defaults():
-    assert load_gains(YAML) == {name: to_dict(cls()) for name, cls in GAINS.items()}
 
 
 def test_paper_values():
@@ -98,24 +78,3 @@ def test_validation_refuses(name, values, match):
 def test_unknown_controller_name_refused():
     with pytest.raises(ValueError, match="'smc'.*allowed: diftc, pdc, bc, ftc"):
         validate_gains("smc", {})
-
-
-def test_load_gains_file_errors_and_partial_file(tmp_path):
-    partial = tmp_path / "partial.yaml"
-    partial.write_text("pdc:\n  k_p: 4.0\n")
-    loaded = load_gains(partial)
-    assert loaded["pdc"] == {"k_d": 2.0, "k_p": 4.0}
-    assert loaded["diftc"] == to_dict(DiftcGains())
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("lqr:\n  q: 1.0\n")
-    with pytest.raises(ValueError, match="lqr"):
-        load_gains(bad)
-    bad.write_text("bc:\n  k: -1.0\n")
-    with pytest.raises(ValueError, match="bc.*k"):
-        load_gains(bad)
-
-
-def test_every_field_is_in_the_yaml():
-    raw = yaml.safe_load(YAML.read_text())
-    for name, cls in GAINS.items():
-        assert set(raw[name]) == {f.name for f in fields(cls)}

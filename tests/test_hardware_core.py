@@ -275,22 +275,3 @@ def test_unknown_keys_are_refused_by_name():
     d["gain"] = 1.0
     with pytest.raises(ValueError, match="gain"):
         DriverConfig.from_mapping(d)
-
-
-def test_shipped_params_files_are_the_defaults():
-    """config/driver.yaml lists every parameter (but fake.*) with the library's default;
-    driver_fake.yaml is the defaults with card_type fake."""
-    from pathlib import Path
-
-    import yaml
-
-    from flexlink_common.params import flatten
-
-    config = Path(__file__).resolve().parents[1] / "src" / "flexlink_hardware" / "config"
-    expected = flatten(defaults())
-    rig = flatten(yaml.safe_load((config / "driver.yaml").read_text())["/**"]["ros__parameters"])
-    assert {k: v for k, v in expected.items() if not k.startswith("fake.")} == rig
-    fake = flatten(yaml.safe_load((config / "driver_fake.yaml").read_text())
-                   ["/**"]["ros__parameters"])
-    assert fake.pop("card_type") == "fake"
-    assert {k: expected[k] for k in fake} == fake

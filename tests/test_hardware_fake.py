@@ -232,13 +232,13 @@ def closed_loop_through_the_card(controller, duration, delay=0):
                       cfg.velocity_cutoff_hz)
     core.start(offset, 0)
     ctrl = make_controller(controller, None, sample_period=cfg.period, xi_d=math.pi / 4)
-    inj = make_injector({})
+    inj = make_injector({}, cfg.period)
     pending, xi, c_l, modes = [], [], [], []
     for _ in range(round(duration / cfg.period) + 1):
         m = core.measure(*session.read())
         t_ns = core.t_ns()
         out = ctrl.update(Sample(t_ns / 1e9, m.xi, m.xi_dot, m.c_l))
-        pending.append((t_ns, inj.apply(t_ns / 1e9, out.u).varpi))
+        pending.append((t_ns, inj.apply(t_ns, out.u).varpi))
         if len(pending) > delay:
             core.receive(*pending.pop(0), t_ns)
         a, _ = core.actuate(t_ns, m)

@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 import pytest
+from probe import Probe
 from ros_harness import NodeProcess, allocate_domain
 
 from flexlink_bringup import graph
 from flexlink_common import topics as tp
-from flexlink_common.probe import Probe
 from flexlink_study.closed_loop import Scenario, run
 
 DURATION = 1.25

@@ -1,68 +1,74 @@
-"""The shipped parameter files of the nodes carry the libraries' defaults (no number drifts),
-and the injector's parameters build the same actuator as the library's injector.yaml."""
+"""The shipped parameter files are the code's defaults (written by the build from them), every
+parameter is described, and the injector's parameters are the library's one schema."""
 
 import math
-from dataclasses import asdict
 
 import pytest
 import yaml
-from ros_harness import ROOT
+from ros_harness import share
 
 from flexlink_bringup.composed import file_parameters
-from flexlink_common.params import flatten
-from flexlink_control import controller_node
-from flexlink_faults import injector_node
-from flexlink_faults.injector import DEFAULT_CONFIG, load_injector_config, make_injector
-from flexlink_sim import plant_node
-from flexlink_sim.plant import PlantConfig
+from flexlink_common.param_file import check_described, flatten, render
+from flexlink_control import controller_params
+from flexlink_faults import injector_params
+from flexlink_faults.injector import make_injector
+from flexlink_hardware import driver_params
+from flexlink_record import recorder_params
+from flexlink_sim import plant_params
+
+NODES = [
+    ("flexlink_sim", plant_params),
+    ("flexlink_control", controller_params),
+    ("flexlink_faults", injector_params),
+    ("flexlink_hardware", driver_params),
+    ("flexlink_record", recorder_params),
+]
 
 
-def shipped(package, name):
-    doc = yaml.safe_load((ROOT / "src" / package / "config" / name).read_text())
-    return doc["/**"]["ros__parameters"]
+@pytest.mark.parametrize("package, module", NODES, ids=[n[0] for n in NODES])
+def test_installed_parameter_files_are_the_code_defaults(package, module):
+    for name, _title, defaults, descriptions in module.PARAM_FILES:
+        doc = yaml.safe_load(share(package, "config", name).read_text())
+        assert flatten(doc["/**"]["ros__parameters"]) == flatten(defaults), name
+        check_described(defaults, descriptions)
 
 
-def test_plant_yaml_is_the_library_defaults():
-    p = shipped("flexlink_sim", "plant.yaml")
-    library = asdict(PlantConfig())
-    del library["rig"]  # left to RigSensorConfig's defaults (a comment in the file says so)
-    assert p["plant"] == library
-    assert set(flatten(p)) == set(flatten(plant_node.DEFAULTS)) - {
-        k for k in flatten(plant_node.DEFAULTS) if k.startswith("plant.rig.")}
-    assert {k: v for k, v in p.items() if k != "plant"} == {
-        k: v for k, v in plant_node.DEFAULTS.items() if k != "plant"}
+def test_a_parameter_without_description_fails_the_build():
+    with pytest.raises(KeyError, match="undescribed.*'b'"):
+        render({"a": 1, "b": 2}, {"a": "one"}, "t")
+    with pytest.raises(KeyError, match="unknown.*'c'"):
+        render({"a": 1}, {"a": "one", "c": "three"}, "t")
 
 
-def test_controller_yaml_is_the_node_defaults():
-    assert shipped("flexlink_control", "controller.yaml") == controller_node.DEFAULTS
-
-
-def test_injector_node_yaml_is_the_node_defaults_and_the_library_file():
-    p = shipped("flexlink_faults", "injector_node.yaml")
-    assert flatten(p) == flatten(injector_node.DEFAULTS)
-    from_params = make_injector(injector_node.library_config(injector_node.DEFAULTS))
-    from_library = make_injector(load_injector_config(DEFAULT_CONFIG))
-    assert repr(from_params) == repr(from_library)
+def test_driver_fake_file_is_the_driver_file_on_the_fake_card():
+    fake = dict(flatten(driver_params.FAKE_DEFAULTS))
+    assert fake.pop("card_type") == "fake"
+    real = dict(flatten(driver_params.DEFAULTS))
+    real.pop("card_type")
+    assert fake == real
 
 
 @pytest.mark.parametrize("kind", ["none", "paper40", "intervals", "random", "stuck"])
-def test_every_fault_kind_builds_from_parameters(kind):
-    p = yaml.safe_load(yaml.safe_dump(injector_node.DEFAULTS))
+def test_every_fault_kind_builds_from_the_node_parameters(kind):
+    p = yaml.safe_load(yaml.safe_dump(injector_params.DEFAULTS))
     p["faults"]["kind"] = kind
-    inj = make_injector(injector_node.library_config(p))
+    lib = {k: p[k] for k in ("deadzone", "faults")}
+    inj = make_injector(lib)
     assert inj.schedule is not None and inj.deadzone is not None
-    assert math.isfinite(inj.apply(1.5, 0.5).varpi)
+    assert math.isfinite(inj.apply(1_500_000_000, 0.5).varpi)
     p["deadzone"]["enabled"] = p["faults"]["enabled"] = False  # each part switchable
-    off = make_injector(injector_node.library_config(p))
-    assert off.deadzone is None and off.schedule is None and off.apply(1.5, 0.5).varpi == 0.5
+    off = make_injector(lib)
+    assert off.deadzone is None and off.schedule is None
+    assert off.apply(1_500_000_000, 0.5).varpi == 0.5
 
 
 def test_intervals_of_unequal_length_are_refused():
-    p = yaml.safe_load(yaml.safe_dump(injector_node.DEFAULTS))
+    p = yaml.safe_load(yaml.safe_dump(injector_params.DEFAULTS))
     p["faults"]["kind"] = "intervals"
     p["faults"]["intervals"]["t_e"] = [2.0, 3.0]
+    p["faults"]["intervals"]["t_s"] = [1.0, 2.0, 3.0]
     with pytest.raises(ValueError, match="faults.intervals"):
-        injector_node.library_config(p)
+        make_injector({k: p[k] for k in ("deadzone", "faults")})
 
 
 def test_composed_reads_the_node_sections_of_a_parameter_file(tmp_path):

@@ -11,11 +11,11 @@ import subprocess
 
 import numpy as np
 import pytest
+from probe import Probe
 from ros_harness import NodeProcess, allocate_domain, executable, ros_env
 
 from flexlink_bringup import graph
 from flexlink_common import topics as tp
-from flexlink_common.probe import Probe
 
 LIMIT = 10.0  # plant.yaml's torque_limit
 
@@ -28,10 +28,9 @@ def start(name, domain, log_dir, mode="lockstep", **params):
 
 BAD = [  # (node, extra ros args, text the message must contain)
     ("controller", ["-p", "controller:=nope"], "'nope'"),
-    ("controller", ["-p", "controller:=pdc", "-p", "gains.k_p:=-1.0"], "k_p"),
-    ("controller", ["-p", "gains.eta:=-2.0"], "eta"),
-    ("controller", ["-p", "gains.k_p:=1.0"], "gains.k_p"),  # not a gain of diftc
-    ("controller", ["-p", "gains_file:=/nonexistent/gains.yaml"], "/nonexistent/gains.yaml"),
+    ("controller", ["-p", "controller:=pdc", "-p", "pdc.k_p:=-1.0"], "k_p"),
+    ("controller", ["-p", "diftc.eta:=-2.0"], "eta"),
+    ("controller", ["-p", "diftc.k_p:=1.0"], "diftc.k_p"),  # not a gain of diftc
     ("plant", ["-p", "plant.n_elements:=2"], "n_elements"),
     ("plant", ["-p", "plant.period:=-0.001"], "period"),
     ("plant", ["-p", "mode:=fast"], "mode"),
@@ -39,7 +38,7 @@ BAD = [  # (node, extra ros args, text the message must contain)
     ("plant", ["--params-file", "/nonexistent/plant.yaml"], "/nonexistent/plant.yaml"),
     ("injector", ["-p", "faults.kind:=sometimes"], "sometimes"),
     ("injector", ["-p", "deadzone.d_r:=-1.0"], "d_r"),
-    ("injector", ["-p", "config_file:=/nonexistent/inj.yaml"], "/nonexistent/inj.yaml"),
+    ("injector", ["-p", "faults.kind:=stuck", "-p", "faults.stuck.t_e:=[0.5]"], "t_s < t_e"),
 ]
 
 

@@ -149,9 +149,9 @@ def test_bad_grid_and_plant_config_refused_by_name():
         FDLinkModel(n_elements=19.5)
     with pytest.raises(ValueError, match="integrator"):
         PlantConfig(integrator="rk4")
-    with pytest.raises(ValueError, match="unknown plant parameter"):
+    with pytest.raises(ValueError, match="plant parameter: unknown key.*gird"):
         PlantConfig.from_mapping({"gird": 3})
-    with pytest.raises(ValueError, match="unknown link parameter"):
+    with pytest.raises(ValueError, match="link parameter: unknown key.*'E'"):
         LinkParams.from_mapping({"E": 1.0})
     with pytest.raises(ValueError, match="period"):
         PlantConfig(period=-1e-3)

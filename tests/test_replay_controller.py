@@ -67,6 +67,6 @@ def test_replayed_samples_reproduce_the_recorded_commands(tmp_path):
         assert BagReader(same).topics["/flexlink/torque_command"].message_count == n
 
         other, cmp_other = _replay_into_controller(tmp_path, domain, orig, params, "k_xi",
-                                                   "-p", "gains.k_xi:=5.0")
+                                                   "-p", "diftc.k_xi:=5.0")
         assert cmp_other.returncode == 1, cmp_other.stdout + cmp_other.stderr
         assert "DIFFERENT" in cmp_other.stdout and "1001 common samples" in cmp_other.stdout

@@ -89,5 +89,5 @@ def test_bad_rig_parameters_refused_by_name():
         RigSensorConfig(encoder_counts=0)
     with pytest.raises(ValueError, match="noise_std_v"):
         RigSensorConfig(noise_std_v=-1.0)
-    with pytest.raises(ValueError, match="unknown rig sensor"):
+    with pytest.raises(ValueError, match="rig sensor parameter: unknown key.*bits"):
         RigSensorConfig.from_mapping({"bits": 3})

@@ -1,19 +1,29 @@
 """ament_python package flexlink_faults."""
 
+import sys
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
+
+# build helpers (flexlink_common.build): the sibling packages' sources first on the path,
+# so a fresh workspace builds before any of them is installed
+_here = Path(__file__).resolve().parent
+sys.path[:0] = [str(_here), *(str(p) for p in sorted(_here.parent.glob("flexlink_*")))]
+from flexlink_common.build import package_version, param_files  # noqa: E402
+from flexlink_faults.injector_params import PARAM_FILES, USAGE  # noqa: E402
 
 package_name = "flexlink_faults"
 
 setup(
     name=package_name,
-    version="0.1.0",
+    version=package_version(_here),
     packages=find_packages(exclude=["test"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config",
+         sorted(glob("config/*.yaml")) + param_files(_here, PARAM_FILES, USAGE)),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes
-from flexlink_common.params import flatten
+from flexlink_common.param_file import flatten
 
 from .graph import MODES, NODES, NodeSpec, mode_parameters, share_file
 from .run_graph import cli_params, node_params

@@ -81,11 +81,3 @@ class SilenceMonitor:
             return True
         return False
 
-
-def worth_saying(count: int) -> bool:
-    """Log the 1st, 10th, 100th, ... occurrence of a repeated event (never a flood)."""
-    if count < 1:
-        return False
-    while count % 10 == 0:
-        count //= 10
-    return count == 1

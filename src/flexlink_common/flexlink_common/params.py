@@ -11,45 +11,26 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from .node_main import ConfigError
+from .param_file import flatten, unflatten
 
 # parameters rclpy itself owns on every node
 _BUILTIN = {"use_sim_time", "start_type_description_service"}
 
 
-def flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """{"link": {"EI": 1}} → {"link.EI": 1}."""
-    out: dict[str, Any] = {}
-    for k, v in values.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def unflatten(values: Mapping[str, Any]) -> dict[str, Any]:
-    """{"link.EI": 1} → {"link": {"EI": 1}}."""
-    out: dict[str, Any] = {}
-    for key, v in values.items():
-        parts = key.split(".")
-        d = out
-        for p in parts[:-1]:
-            d = d.setdefault(p, {})
-        d[parts[-1]] = v
-    return out
-
-
-def read_parameters(node: Node, defaults: Mapping[str, Any]) -> dict[str, Any]:
+def read_parameters(node: Node, defaults: Mapping[str, Any],
+                    descriptions: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Declare ``defaults`` (nested), read the overrides, refuse unknown names.
 
+    Each parameter is declared with its description (``ros2 param describe`` shows it).
     Values keep the type of the override; a default of None must be given by the file.
     Returns the nested mapping of every expected parameter's value.
     """
     flat = flatten(defaults)
+    descriptions = descriptions or {}
     unknown = sorted(
         name for name in node.get_parameters_by_prefix("")
         if name not in flat and name not in _BUILTIN
@@ -60,12 +41,15 @@ def read_parameters(node: Node, defaults: Mapping[str, Any]) -> dict[str, Any]:
             f"expected some of {sorted(flat)}")
     values: dict[str, Any] = {}
     for name, default in flat.items():
-        if node.has_parameter(name):
-            value = node.get_parameter(name).value
+        descriptor = ParameterDescriptor(description=descriptions.get(name, ""))
+        if node.has_parameter(name):  # auto-declared from an override: declare it again,
+            value = node.get_parameter(name).value  # with its descriptor
+            node.undeclare_parameter(name)
+            value = node.declare_parameter(name, value, descriptor).value
         else:
             if isinstance(default, (list, tuple)) and len(default) == 0:
                 raise ConfigError(f"parameter {name} needs a non-empty default")
-            value = node.declare_parameter(name, _ros_value(default)).value
+            value = node.declare_parameter(name, _ros_value(default), descriptor).value
         values[name] = _py_value(value)
     return unflatten(values)
 

@@ -32,6 +32,8 @@ from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 
+from .timebase import split_ns
+
 NAMESPACE = "/flexlink"
 JOINT_STATES = "joint_states"
 TORQUE_COMMAND = "torque_command"
@@ -49,10 +51,8 @@ FAULT_STATE_NAMES = ("active", "phi", "U_f", "U")
 # -- time -------------------------------------------------------------------------------
 def stamp_from_ns(t_ns: int) -> Time:
     """builtin_interfaces/Time of an integer-nanosecond time."""
-    t_ns = int(t_ns)
-    if t_ns < 0:
-        raise ValueError(f"stamp must be >= 0 ns, got {t_ns}")
-    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+    sec, nanosec = split_ns(int(t_ns))
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def ns_from_stamp(stamp: Time) -> int:
@@ -141,8 +141,9 @@ def named_values(msg: JointState) -> tuple[int, dict[str, float]]:
                                                      strict=True))
 
 
-def fault_state_values(active: bool, phi: float, U_f: float, U: float) -> dict[str, float]:
-    return dict(zip(FAULT_STATE_NAMES, (1.0 if active else 0.0, phi, U_f, U), strict=True))
+def fault_state_values(active: float, phi: float, U_f: float, U: float) -> dict[str, float]:
+    """active: the fraction of the hold interval inside a fault (1.0 wholly, 0.0 healthy)."""
+    return dict(zip(FAULT_STATE_NAMES, (float(active), phi, U_f, U), strict=True))
 
 
 # -- deflection profile and link shape ------------------------------------------------

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Protocol, runtime_checkable
 
-from flexlink_faults.validation import positive, real
+from flexlink_common.validation import positive, real
 
 
 @dataclass(frozen=True)

@@ -1,14 +1,14 @@
 """The controller node: one command per joint_states sample, from the library's control law.
 
     controller --ros-args --params-file share/flexlink_control/config/controller.yaml \
-        [-p controller:=pdc] [-p gains.k_p:=10.0]
+        [-p controller:=pdc] [-p pdc.k_p:=10.0]
 
-Parameters: ``controller`` (diftc | pdc | bc | ftc), ``xi_d`` (rad; may be changed while
-running, e.g. ``ros2 param set /flexlink/controller xi_d 0.5``), ``sample_period`` (s, the
-plant's), ``gains_file`` (the library's gains.yaml; empty: the installed one) and
-``gains.<key>``: the chosen controller's gains, read from that file and overridable one by
-one. Every value goes through flexlink_control.gains.validate_gains; a bad one stops the
-node at start (exit 2) with a message naming it.
+Parameters (controller_params): ``controller`` (diftc | pdc | bc | ftc), ``xi_d`` (rad; may
+be changed while running, e.g. ``ros2 param set /flexlink/controller xi_d 0.5``),
+``sample_period`` (s, the plant's) and one section of gains per controller,
+``diftc.<key>``, ``pdc.<key>``, ``bc.<key>``, ``ftc.<key>`` (the paper's values); the chosen
+controller's section is used. Every value goes through flexlink_control.gains.validate_gains;
+a bad one stops the node at start (exit 2) with a message naming it.
 
 Event driven (no timer of its own): each sample gets exactly one torque_command and one
 controller_state (when anything subscribes to it) with the sample's stamp. A sample it
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -33,35 +32,16 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from flexlink_common import topics as tp
-from flexlink_common.liveness import worth_saying
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
+from flexlink_common.timebase import period_to_ns, seconds
 from flexlink_control.base import Sample
+from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
 from flexlink_control.factory import make_controller
-from flexlink_control.gains import DEFAULT_GAINS_FILE, load_gains, validate_gains
-from flexlink_sim.timebase import period_to_ns, seconds
-
-DEFAULTS: dict[str, Any] = {
-    "controller": "diftc",
-    "xi_d": math.pi / 4,
-    "sample_period": 1e-3,
-    "gains_file": "",  # empty: share/flexlink_control/config/gains.yaml
-    "sample_timeout": 0.5,  # s without joint_states before saying they stopped
-    "executor": "events",
-}
-RUNTIME = ("xi_d", "use_sim_time")  # the parameters that may change while running
-
-
-def installed_gains_file() -> Path:
-    """share/flexlink_control/config/gains.yaml of the install (the source tree's if none)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("flexlink_control")) / "config" / "gains.yaml"
-    except Exception:  # not installed (e.g. run from the source tree)
-        return DEFAULT_GAINS_FILE
+from flexlink_control.gains import GAINS, validate_gains
 
 
 class ControllerNode(Node):
@@ -69,20 +49,11 @@ class ControllerNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("controller", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        name = self._override("controller")
-        path = Path(self._override("gains_file") or installed_gains_file())
-        try:
-            file_gains = load_gains(path)
-        except OSError as e:
-            raise ConfigError(f"parameter gains_file: cannot read {path}: {e}") from None
-        except ValueError as e:
-            raise ConfigError(f"gains file {path}: {e}") from None
-        if name not in file_gains:
-            validate_gains(name, {})  # refuses the unknown name, naming the allowed ones
-        p = read_parameters(self, {**DEFAULTS, "gains": file_gains[name]})
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         self.executor_kind = p["executor"]
+        name = p["controller"]
         try:
-            gains = validate_gains(name, p["gains"])
+            gains = validate_gains(name, p[name] if name in GAINS else {})
             period = float(p["sample_period"])
             self.period_ns = period_to_ns(period, "sample_period")
             self.law = make_controller(name, gains, sample_period=period, xi_d=p["xi_d"])
@@ -90,6 +61,7 @@ class ControllerNode(Node):
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = {"unusable": 0, "repeat": 0, "restart": 0}
+        self.said = CountedLog(self.get_logger(), self.counts)
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
             self, tp.JOINT_STATES, timeout_ns, self.counts, self.law.reset,
             "the controller starts again from its initial state",
@@ -102,12 +74,9 @@ class ControllerNode(Node):
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
-            f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s, "
-            f"gains from {path}; waiting for a torque_command subscriber")
+            f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
+            "waiting for a torque_command subscriber")
         when_ready(self, lambda: self.pub_cmd.get_subscription_count() >= 1, self._subscribe)
-
-    def _override(self, key: str) -> Any:
-        return self.get_parameter(key).value if self.has_parameter(key) else DEFAULTS[key]
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.JOINT_STATES, self._on_sample,
@@ -135,11 +104,8 @@ class ControllerNode(Node):
             s = tp.sensor_sample(msg)
             out = self.law.update(Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l))
         except ValueError as e:  # MessageLayoutError, or the law refusing a non-finite value
-            self.counts["unusable"] += 1
-            if worth_saying(self.counts["unusable"]):
-                self.get_logger().warning(
-                    f"unusable sample at t={t_ns} ns answered with zero torque: {e} "
-                    f"(#{self.counts['unusable']})")
+            self.said.warn("unusable",
+                           f"unusable sample at t={t_ns} ns answered with zero torque: {e}")
             return tp.torque_msg(t_ns, 0.0), None
         return tp.torque_msg(t_ns, out.u), self._state_msg(t_ns, out.state)
 

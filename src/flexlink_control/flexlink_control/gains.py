@@ -1,24 +1,19 @@
 """Controller gains: one dataclass per controller, whose defaults are the paper's values.
 
-The defaults live only in the dataclasses below; config/gains.yaml repeats them for users and
-a test checks that the two agree. validate_gains() is the single gate for user values.
+The defaults live only in the dataclasses below (the controller node's parameter file is
+written from them at build time). validate_gains() is the single gate for user values.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-import yaml
 
+from flexlink_common.validation import check_keys, non_negative, positive, real, real_vector
 from flexlink_control.projection import Box
-from flexlink_faults.validation import check_keys, non_negative, positive, real, real_vector
-
-DEFAULT_GAINS_FILE = Path(__file__).resolve().parents[1] / "config" / "gains.yaml"
-"""The source tree's gains.yaml (installed: share/flexlink_control/config/gains.yaml)."""
 
 OMEGA_LEAKS = ("zero", "initial")
 
@@ -188,17 +183,5 @@ def validate_gains(name: str, values: Mapping) -> _Gains:
 
 
 def to_dict(gains: _Gains) -> dict:
-    """Plain-Python form (lists for vectors), as in gains.yaml."""
+    """Plain-Python form (lists for vectors), as in the parameter file."""
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(gains).items()}
-
-
-def load_gains(path: str | Path = DEFAULT_GAINS_FILE) -> dict[str, dict]:
-    """Read gains.yaml: {diftc|pdc|bc|ftc: {key: value}}; each section validated.
-
-    Returns every controller's full, validated gains as plain dicts (a missing section or
-    key takes the paper's default).
-    """
-    with open(path, encoding="utf-8") as fh:
-        raw = yaml.safe_load(fh) or {}
-    check_keys(f"gains file {path}", raw, GAINS)
-    return {name: to_dict(validate_gains(name, raw.get(name) or {})) for name in GAINS}

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexlink_common.validation import real_vector
 from flexlink_faults.deadzone import SIGMA_NAMES
-from flexlink_faults.validation import real_vector
 
 _SLOPES = (0, 2)  # d_r, d_l: their lower bounds must be > 0 so the inverse (10) exists
 

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import MISSING, dataclass, fields
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from flexlink_faults.validation import check_keys, non_negative, real
+from flexlink_common.validation import non_negative, real
 
 
 @runtime_checkable
@@ -16,7 +15,9 @@ class Bias(Protocol):
 
     def __call__(self, t: float) -> float: ...
 
-    def to_config(self) -> dict: ...
+    def mean(self, a: float, b: float) -> float:
+        """The average of U_f over [a, b], a < b (what a zero-order hold applies)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,8 @@ class ConstantBias:
     def __call__(self, t: float) -> float:
         return self.value
 
-    def to_config(self) -> dict:
-        return {"kind": "constant", "value": self.value}
+    def mean(self, a: float, b: float) -> float:
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -49,8 +50,13 @@ class ExpDecayBias:
     def __call__(self, t: float) -> float:
         return self.amplitude * math.exp(-self.rate * t)
 
-    def to_config(self) -> dict:
-        return {"kind": "exp_decay", "amplitude": self.amplitude, "rate": self.rate}
+    def mean(self, a: float, b: float) -> float:
+        """amplitude (e^(-rate a) - e^(-rate b)) / (rate (b - a)), through expm1 (no
+        cancellation on a 1 ms interval)."""
+        if self.rate == 0.0:
+            return self.amplitude
+        w = self.rate * (b - a)
+        return -self.amplitude * math.exp(-self.rate * a) * math.expm1(-w) / w
 
 
 @dataclass(frozen=True)
@@ -71,30 +77,10 @@ class SineBias:
     def __call__(self, t: float) -> float:
         return self.amplitude * math.sin(2.0 * math.pi * self.frequency_hz * t + self.phase)
 
-    def to_config(self) -> dict:
-        return {
-            "kind": "sine",
-            "amplitude": self.amplitude,
-            "frequency_hz": self.frequency_hz,
-            "phase": self.phase,
-        }
+    def mean(self, a: float, b: float) -> float:
+        """amplitude sin(w m + phase) sin(w d) / (w d), m the midpoint, d the half-width."""
+        w = 2.0 * math.pi * self.frequency_hz
+        x = w * 0.5 * (b - a)
+        sinc = 1.0 if x == 0.0 else math.sin(x) / x
+        return self.amplitude * math.sin(w * 0.5 * (a + b) + self.phase) * sinc
 
-
-_BIAS_KINDS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "constant": (ConstantBias, ("value",)),
-    "exp_decay": (ExpDecayBias, ("amplitude", "rate")),
-    "sine": (SineBias, ("amplitude", "frequency_hz", "phase")),
-}
-
-
-def make_bias(config: Mapping, where: str = "bias") -> Bias:
-    """Build a bias from {"kind": "constant"|"exp_decay"|"sine", ...its fields}."""
-    if not isinstance(config, Mapping):
-        raise ValueError(f"{where}: expected a mapping, got {config!r}")
-    kind = config.get("kind")
-    if kind not in _BIAS_KINDS:
-        raise ValueError(f"{where}: unknown kind={kind!r} (allowed: {', '.join(_BIAS_KINDS)})")
-    cls, keys = _BIAS_KINDS[kind]
-    required = [f.name for f in fields(cls) if f.default is MISSING]
-    check_keys(f"{where} ({kind})", config, ("kind", *keys), required)
-    return cls(**{key: config[key] for key in keys if key in config})

@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from flexlink_faults.validation import positive, real
+from flexlink_common.validation import positive, real
 
 SIGMA_NAMES = ("d_r", "d_r*rho_r", "d_l", "d_l*rho_l")
 

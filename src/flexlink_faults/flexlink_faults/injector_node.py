@@ -3,17 +3,12 @@
     injector --ros-args --params-file share/flexlink_faults/config/injector_node.yaml \
         [-p faults.kind:=random] [-p deadzone.enabled:=false]
 
-The actuator is flexlink_faults.injector's (make_injector). Its configuration comes from
-parameters, each part switchable:
-
-* ``deadzone.enabled``, ``deadzone.{d_r, d_l, rho_r, rho_l}``: (5);
-* ``faults.enabled``, ``faults.kind``: none | paper40 | intervals | random | stuck, and
-  that kind's section: ``faults.paper40.{phi, amplitude, rate, horizon}`` (the paper's
-  (40); horizon 0: for ever), ``faults.intervals.{t_s, t_e, phi, bias}`` (equal-length
-  lists; constant biases), ``faults.random.{seed, horizon, gap, length, phi, bias}``
-  (seeded recurring faults; ranges as [low, high]), ``faults.stuck.{t_s, t_e}``;
-* or ``config_file``: a YAML in the library's own format (like its injector.yaml, whose
-  biases may also be exp_decay or sine); when set it is used instead of the above.
+The actuator is flexlink_faults.injector's (make_injector); its parameters are the library's
+one schema (flexlink_faults.injector's docstring), each part switchable:
+``deadzone.{enabled, d_r, d_l, rho_r, rho_l}`` (5), ``faults.enabled``, ``faults.kind``
+(none | paper40 | intervals | random | stuck) and that kind's section, e.g.
+``faults.paper40.{phi, amplitude, rate, horizon}`` (40). ``sample_period`` is the hold
+interval of each command: the fault law is applied to the whole of [t_k, t_k + period).
 
 Every command gets one torque_applied and one fault_state (when anything subscribes to it)
 with the command's stamp.
@@ -24,80 +19,24 @@ repeated stamp is answered again without stepping the schedule; a stamp that goe
 
 from __future__ import annotations
 
-import inspect
 import math
 import sys
-from dataclasses import asdict
 from typing import Any
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from flexlink_common import topics as tp
-from flexlink_common.liveness import worth_saying
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
-from flexlink_faults.deadzone import DeadZone
-from flexlink_faults.injector import load_injector_config, make_injector
-from flexlink_faults.schedules import PaperFaults40, RandomRecurringFaults
-from flexlink_sim.timebase import period_to_ns, seconds
-
-
-def _defaults_of(cls: type, **given: Any) -> dict[str, Any]:
-    """The library's keyword defaults of cls (tuples as lists, None as 0.0), plus ``given``."""
-    out: dict[str, Any] = {}
-    for name, prm in inspect.signature(cls).parameters.items():
-        v = given.get(name, prm.default)
-        if v is inspect.Parameter.empty:
-            raise KeyError(name)
-        out[name] = list(v) if isinstance(v, tuple) else (0.0 if v is None else v)
-    return out
-
-
-DEFAULTS: dict[str, Any] = {
-    "config_file": "",
-    "deadzone": {"enabled": True, **asdict(DeadZone())},
-    "faults": {
-        "enabled": True,
-        "kind": "paper40",
-        "paper40": _defaults_of(PaperFaults40),
-        "intervals": {"t_s": [1.0], "t_e": [2.0], "phi": [0.5], "bias": [0.0]},
-        "random": _defaults_of(RandomRecurringFaults, seed=0, horizon=10.0),
-        "stuck": {"t_s": [1.0], "t_e": [2.0]},
-    },
-    "command_timeout": 0.5,  # s without torque_command before saying they stopped
-    "executor": "events",
-}
-
-
-def library_config(p: dict[str, Any]) -> dict[str, Any]:
-    """The node's parameters as make_injector's mapping."""
-    f = p["faults"]
-    kind = f["kind"]
-    sched: dict[str, Any] = {"enabled": f["enabled"], "kind": kind}
-    if kind == "paper40":
-        sched.update(f["paper40"])
-        sched["horizon"] = sched["horizon"] or None
-    elif kind == "intervals":
-        iv = f["intervals"]
-        n = {len(iv[k]) for k in ("t_s", "t_e", "phi", "bias")}
-        if len(n) != 1:
-            raise ConfigError("parameters faults.intervals.{t_s, t_e, phi, bias} must be lists "
-                              f"of one length, got lengths {[len(iv[k]) for k in iv]}")
-        sched["intervals"] = [
-            {"t_s": s, "t_e": e, "phi": phi, "bias": {"kind": "constant", "value": b}}
-            for s, e, phi, b in zip(iv["t_s"], iv["t_e"], iv["phi"], iv["bias"], strict=True)]
-    elif kind == "random":
-        sched.update(f["random"])
-    elif kind == "stuck":
-        st = f["stuck"]
-        if len(st["t_s"]) != len(st["t_e"]):
-            raise ConfigError("parameters faults.stuck.t_s and faults.stuck.t_e must have one "
-                              f"length, got {len(st['t_s'])} and {len(st['t_e'])}")
-        sched["intervals"] = [[s, e] for s, e in zip(st["t_s"], st["t_e"], strict=True)]
-    return {"deadzone": dict(p["deadzone"]), "faults": sched}
+from flexlink_common.timebase import period_to_ns
+from flexlink_common.validation import positive
+from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
+from flexlink_faults.injector import make_injector
+from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS
 
 
 class InjectorNode(Node):
@@ -105,23 +44,18 @@ class InjectorNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("injector", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         self.executor_kind = p["executor"]
         try:
-            if p["config_file"]:
-                config = load_injector_config(p["config_file"])
-                source = p["config_file"]
-            else:
-                config = library_config(p)
-                source = "parameters"
-            self.injector = make_injector(config)
-            timeout_ns = period_to_ns(float(p["command_timeout"]), "command_timeout")
-        except OSError as e:
-            raise ConfigError(f"parameter config_file: cannot read {p['config_file']}: {e}"
-                              ) from None
+            self.injector = make_injector({k: p[k] for k in INJECTOR_DEFAULTS},
+                                          positive("parameter", "sample_period",
+                                                   p["sample_period"]))
+            timeout_ns = period_to_ns(positive("parameter", "command_timeout",
+                                               p["command_timeout"]), "command_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = {"nonfinite": 0, "layout": 0, "repeat": 0, "restart": 0}
+        self.said = CountedLog(self.get_logger(), self.counts)
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
             self, tp.TORQUE_COMMAND, timeout_ns, self.counts, self.injector.reset,
             "the schedule starts again", lambda answer: self._publish(*answer))
@@ -130,7 +64,7 @@ class InjectorNode(Node):
         self.pub_fault = self.create_publisher(JointState, tp.FAULT_STATE, CONTROL_QOS)
         self.sub: Any = None
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
-        self.get_logger().info(f"injector from {source}: {self.injector!r}; waiting for a "
+        self.get_logger().info(f"injector {self.injector!r}; waiting for a "
                                "torque_applied subscriber")
         when_ready(self, lambda: self.pub_applied.get_subscription_count() >= 1,
                    self._subscribe)
@@ -153,11 +87,11 @@ class InjectorNode(Node):
             self._count("nonfinite", f"non-finite torque_command {u!r} at t={t_ns} ns: "
                         "zero command instead")
             u = 0.0
-        a = self.injector.apply(seconds(t_ns), u)
+        a = self.injector.apply(t_ns, u)
         fault = None  # fault_state, if anyone reads it
         if self.pub_fault.get_subscription_count() > 0:
             fault = tp.named_values_msg(
-                t_ns, tp.fault_state_values(a.fault.active, a.fault.phi, a.fault.U_f, a.U))
+                t_ns, tp.fault_state_values(a.fault.fraction, a.fault.phi, a.fault.U_f, a.U))
         answer = (tp.torque_msg(t_ns, a.varpi), fault)
         self.input.answered(t_ns, answer)
         self._publish(*answer)
@@ -168,9 +102,7 @@ class InjectorNode(Node):
             self.pub_fault.publish(fault)
 
     def _count(self, what: str, text: str) -> None:
-        self.counts[what] += 1
-        if worth_saying(self.counts[what]):
-            self.get_logger().warning(f"{text} (#{self.counts[what]})")
+        self.said.warn(what, text)
 
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""

@@ -8,21 +8,20 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from flexlink_faults.biases import Bias, ConstantBias, ExpDecayBias, SineBias, make_bias
-from flexlink_faults.validation import (
-    check_keys,
+from flexlink_common.validation import (
     integer,
     positive,
     real,
     real_range,
     real_vector,
 )
+from flexlink_faults.biases import Bias, ConstantBias, ExpDecayBias, SineBias
 
 __all__ = [
     "NO_FAULT",
@@ -38,44 +37,87 @@ __all__ = [
     "SineBias",
     "StuckActuator",
     "faulted_torque",
-    "make_schedule",
+    "combine",
 ]
 
 
 @dataclass(frozen=True)
 class FaultState:
-    """Fault record at one instant: effectiveness phi and bias U_f (1 and 0 when inactive)."""
+    """What the actuator does over one hold interval [t_k, t_k+1): the interval's averages.
+
+    ``fraction`` of the interval lies inside a fault; over it (16) gives varpi = phi U + U_f,
+    and U elsewhere. With U held over the interval (zero-order hold), the average torque is
+    varpi = phi U + U_f with the effective phi = 1 - sum_j f_j (1 - phi_j) and
+    U_f = sum_j f_j mean(U_f,j) over fault j's part of the interval (:func:`combine`).
+    On an interval wholly inside fault j these are its own phi_j and the mean of its bias;
+    on a healthy one, 1 and 0 (``active`` False).
+    """
 
     active: bool
     phi: float
     U_f: float
+    fraction: float = 1.0
 
 
-NO_FAULT = FaultState(active=False, phi=1.0, U_f=0.0)
+NO_FAULT = FaultState(active=False, phi=1.0, U_f=0.0, fraction=0.0)
 
 
 def faulted_torque(U: float, fault: FaultState) -> float:
-    """(16): varpi = phi_j U + U_f,j while fault j is active, varpi = U otherwise."""
+    """(16), averaged over the hold interval: varpi = phi U + U_f while a fault is active,
+    varpi = U otherwise."""
     return fault.phi * U + fault.U_f if fault.active else U
+
+
+def overlap_ns(t0_ns: int, t1_ns: int, start_ns: float, end_ns: float) -> int:
+    """Length (ns) of [t0, t1) ∩ [start, end); ``end`` may be inf."""
+    lo = max(t0_ns, start_ns)
+    hi = min(t1_ns, end_ns)
+    return int(hi - lo) if hi > lo else 0
+
+
+def combine(t0_ns: int, t1_ns: int,
+            parts: Sequence[tuple[int, float, Bias, float, float]]) -> FaultState:
+    """The hold interval's FaultState from the faults it meets.
+
+    parts: (overlap ns, phi_j, bias_j, overlap start s, overlap end s) for each fault j
+    that meets [t0, t1). The averages are exact: fraction f_j = overlap / (t1 - t0) and
+    the bias averaged over the overlap (:meth:`Bias.mean`).
+    """
+    if not parts:
+        return NO_FAULT
+    span = t1_ns - t0_ns
+    fraction = phi = U_f = 0.0
+    for length, phi_j, bias_j, a, b in parts:
+        f = length / span
+        fraction += f
+        phi += f * (1.0 - phi_j)
+        U_f += f * bias_j.mean(a, b)
+    return FaultState(active=True, phi=1.0 - phi, U_f=U_f, fraction=fraction)
+
+
+def to_ns(t: float) -> float:
+    """Seconds → nanoseconds for a fault boundary (an int, or inf for 'never ends')."""
+    return t if math.isinf(t) else round(t * 1e9)
 
 
 @runtime_checkable
 class FaultSchedule(Protocol):
     """What the injector needs from a schedule."""
 
-    def apply(self, t: float, U: float) -> tuple[float, FaultState]: ...
+    def apply(self, t0_ns: int, t1_ns: int, U: float) -> tuple[float, FaultState]: ...
 
     def reset(self) -> None: ...
 
 
 class _StatelessSchedule:
-    """A schedule whose FaultState depends on t only."""
+    """A schedule whose FaultState depends on the hold interval only."""
 
-    def state_at(self, t: float) -> FaultState:
+    def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
         raise NotImplementedError
 
-    def apply(self, t: float, U: float) -> tuple[float, FaultState]:
-        fault = self.state_at(t)
+    def apply(self, t0_ns: int, t1_ns: int, U: float) -> tuple[float, FaultState]:
+        """varpi averaged over the hold interval [t0, t1) with U held (see FaultState)."""
+        fault = self.state_over(t0_ns, t1_ns)
         return faulted_torque(U, fault), fault
 
     def reset(self) -> None:
@@ -85,7 +127,7 @@ class _StatelessSchedule:
 class NoFaults(_StatelessSchedule):
     """varpi = U at all times."""
 
-    def state_at(self, t: float) -> FaultState:
+    def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
         return NO_FAULT
 
     def __repr__(self) -> str:
@@ -95,8 +137,10 @@ class NoFaults(_StatelessSchedule):
 class PaperFaults40(_StatelessSchedule):
     """Scenario (40): varpi = 0.5 U + 0.1 exp(-0.2 t) for t in the open (o-1, o), o odd >= 1.
 
-    Faulted on (0,1), (2,3), (4,5), ...; t = 0, 1, 2, ... exactly and t < 0 are healthy.
-    No fault at t >= horizon (default: none, the faults recur for ever).
+    The faults cover (0,1), (2,3), (4,5), ...: a hold interval [t_k, t_k+1) inside one of
+    them is faulted over its whole length (the single instants o-1, o have measure zero),
+    so the first interval [0, h) is faulted. No fault from ``horizon`` on (default: none,
+    the faults recur for ever).
     """
 
     def __init__(
@@ -111,14 +155,19 @@ class PaperFaults40(_StatelessSchedule):
         self.horizon = (
             math.inf if horizon is None else positive("PaperFaults40", "horizon", horizon)
         )
+        self._horizon_ns = to_ns(self.horizon)
 
-    def state_at(self, t: float) -> FaultState:
-        if not 0.0 < t < self.horizon:  # also refuses NaN
-            return NO_FAULT
-        whole = math.floor(t)
-        if t == whole or whole % 2 != 0:
-            return NO_FAULT
-        return FaultState(active=True, phi=self.phi, U_f=self.bias(t))
+    def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
+        parts = []
+        j = max(0, t0_ns // 2_000_000_000)
+        while 2_000_000_000 * j < min(t1_ns, self._horizon_ns):
+            s, e = 2_000_000_000 * j, min(2_000_000_000 * j + 1_000_000_000, self._horizon_ns)
+            length = overlap_ns(t0_ns, t1_ns, s, e)
+            if length:
+                lo = max(t0_ns, s)
+                parts.append((length, self.phi, self.bias, lo / 1e9, (lo + length) / 1e9))
+            j += 1
+        return combine(t0_ns, t1_ns, parts)
 
     def __repr__(self) -> str:
         return (
@@ -163,14 +212,6 @@ class FaultInterval:
         """t_s <= t < t_e."""
         return self.t_s <= t < self.t_e
 
-    def state_at(self, t: float) -> FaultState:
-        """The FaultState while this fault is active."""
-        return FaultState(active=True, phi=self.phi, U_f=self.bias(t))
-
-    def to_config(self) -> dict:
-        """The dict make_schedule's "intervals" kind accepts for this interval."""
-        return {"t_s": self.t_s, "t_e": self.t_e, "phi": self.phi, "bias": self.bias.to_config()}
-
 
 def _sorted_windows(where: str, windows: Sequence, span: Callable) -> list:
     """Sort by onset and refuse overlaps (touching [a, b), [b, c) is allowed).
@@ -193,12 +234,11 @@ def _window_span(w: tuple[float, float]) -> tuple[float, float]:
     return w
 
 
-def _find(onsets: list[float], ends: list[float], t: float) -> int | None:
-    """Index of the window [onsets[i], ends[i]) that holds t, if any (onsets sorted)."""
-    i = bisect.bisect_right(onsets, t) - 1
-    if i >= 0 and t < ends[i]:
-        return i
-    return None
+def _meeting(onsets: list[float], ends: list[float], t0_ns: int, t1_ns: int) -> range:
+    """Indices of the windows [onsets[i], ends[i]) (ns, sorted, disjoint) that meet [t0, t1)."""
+    first = bisect.bisect_right(ends, t0_ns)  # ends[i] > t0
+    last = bisect.bisect_left(onsets, t1_ns)  # onsets[i] < t1
+    return range(first, last)
 
 
 class IntervalFaults(_StatelessSchedule):
@@ -211,12 +251,17 @@ class IntervalFaults(_StatelessSchedule):
         self.intervals: list[FaultInterval] = _sorted_windows(
             "IntervalFaults", intervals, _interval_span
         )
-        self._onsets = [iv.t_s for iv in self.intervals]
-        self._ends = [iv.t_e for iv in self.intervals]
+        self._onsets = [to_ns(iv.t_s) for iv in self.intervals]
+        self._ends = [to_ns(iv.t_e) for iv in self.intervals]
 
-    def state_at(self, t: float) -> FaultState:
-        i = _find(self._onsets, self._ends, t)
-        return NO_FAULT if i is None else self.intervals[i].state_at(t)
+    def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
+        parts = []
+        for i in _meeting(self._onsets, self._ends, t0_ns, t1_ns):
+            iv = self.intervals[i]
+            lo = max(t0_ns, self._onsets[i])
+            length = overlap_ns(t0_ns, t1_ns, self._onsets[i], self._ends[i])
+            parts.append((length, iv.phi, iv.bias, lo / 1e9, (lo + length) / 1e9))
+        return combine(t0_ns, t1_ns, parts)
 
     def __repr__(self) -> str:
         return f"IntervalFaults({self.intervals!r})"
@@ -277,9 +322,10 @@ class RandomRecurringFaults(IntervalFaults):
 class StuckActuator:
     """Stuck actuator (Remark 7): on [t_s, t_e) varpi is frozen at its last value before onset.
 
-    Stateful (calls must come in time order; reset() clears). While stuck the FaultState is
-    active with phi = 0 and U_f = the frozen value, so (16) gives varpi = U_f. Before any
-    output has been returned the frozen value is 0.
+    Stateful (calls must come in time order; reset() clears). Over a hold interval of which
+    a fraction f is stuck, the average is varpi = (1 - f) U + f frozen: the FaultState has
+    phi = 1 - f and U_f = f frozen (phi = 0 and U_f = frozen inside). The frozen value is
+    the last output before the interval that met the window; 0 before any output.
     """
 
     def __init__(self, intervals: Sequence[tuple[float, float]]) -> None:
@@ -290,8 +336,8 @@ class StuckActuator:
         self.intervals: list[tuple[float, float]] = _sorted_windows(
             "StuckActuator", windows, _window_span
         )
-        self._onsets = [w[0] for w in self.intervals]
-        self._ends = [w[1] for w in self.intervals]
+        self._onsets = [to_ns(w[0]) for w in self.intervals]
+        self._ends = [to_ns(w[1]) for w in self.intervals]
         self.reset()
 
     def reset(self) -> None:
@@ -300,83 +346,22 @@ class StuckActuator:
         self._stuck: int | None = None
         self._frozen = 0.0
 
-    def apply(self, t: float, U: float) -> tuple[float, FaultState]:
-        i = _find(self._onsets, self._ends, t)
-        if i is None:
+    def apply(self, t0_ns: int, t1_ns: int, U: float) -> tuple[float, FaultState]:
+        meeting = _meeting(self._onsets, self._ends, t0_ns, t1_ns)
+        if not meeting:
             self._stuck = None
             fault = NO_FAULT
         else:
+            i = meeting[0]
             if i != self._stuck:
                 self._stuck, self._frozen = i, self._last
-            fault = FaultState(active=True, phi=0.0, U_f=self._frozen)
+            stuck = sum(overlap_ns(t0_ns, t1_ns, self._onsets[j], self._ends[j])
+                        for j in meeting)
+            f = stuck / (t1_ns - t0_ns)
+            fault = FaultState(active=True, phi=1.0 - f, U_f=f * self._frozen, fraction=f)
         varpi = faulted_torque(U, fault)
         self._last = varpi
         return varpi, fault
 
     def __repr__(self) -> str:
         return f"StuckActuator({self.intervals!r})"
-
-
-def _make_none(config: Mapping) -> FaultSchedule:
-    check_keys("faults (none)", config, ("kind",))
-    return NoFaults()
-
-
-def _make_paper40(config: Mapping) -> FaultSchedule:
-    keys = ("phi", "amplitude", "rate", "horizon")
-    check_keys("faults (paper40)", config, ("kind", *keys))
-    return PaperFaults40(**{k: config[k] for k in keys if k in config})
-
-
-def _make_intervals(config: Mapping) -> FaultSchedule:
-    check_keys("faults (intervals)", config, ("kind", "intervals"), ("intervals",))
-    items = config["intervals"]
-    if not isinstance(items, Sequence) or isinstance(items, (str, bytes)):
-        raise ValueError(f"faults (intervals): intervals must be a list, got {items!r}")
-    built = []
-    for i, item in enumerate(items):
-        where = f"faults (intervals): intervals[{i}]"
-        check_keys(where, item, ("t_s", "t_e", "phi", "bias"), ("t_s", "t_e", "phi"))
-        bias = make_bias(item["bias"], f"{where}.bias") if "bias" in item else ConstantBias()
-        built.append(FaultInterval(item["t_s"], item["t_e"], item["phi"], bias))
-    return IntervalFaults(built)
-
-
-def _make_random(config: Mapping) -> FaultSchedule:
-    keys = ("seed", "horizon", "gap", "length", "phi", "bias")
-    check_keys("faults (random)", config, ("kind", *keys), ("seed", "horizon"))
-    return RandomRecurringFaults(**{k: config[k] for k in keys if k in config})
-
-
-def _make_stuck(config: Mapping) -> FaultSchedule:
-    check_keys("faults (stuck)", config, ("kind", "intervals"), ("intervals",))
-    items = config["intervals"]
-    if not isinstance(items, Sequence) or isinstance(items, (str, bytes)):
-        raise ValueError(f"faults (stuck): intervals must be a list, got {items!r}")
-    return StuckActuator(items)
-
-
-_KINDS = {
-    "none": _make_none,
-    "paper40": _make_paper40,
-    "intervals": _make_intervals,
-    "random": _make_random,
-    "stuck": _make_stuck,
-}
-
-
-def make_schedule(config: Mapping) -> FaultSchedule:
-    """Build a schedule from a plain dict; "kind" is one of none, paper40, intervals, random, stuck.
-
-    {"kind": "paper40"[, "phi", "amplitude", "rate", "horizon"]}
-    {"kind": "intervals", "intervals": [{"t_s", "t_e", "phi"[, "bias": {"kind": ...}]}]}
-    {"kind": "random", "seed", "horizon"[, "gap", "length", "phi", "bias": [a, b]]}
-    {"kind": "stuck", "intervals": [[t_s, t_e], ...]}
-    Unknown kinds and keys are refused, naming them.
-    """
-    if not isinstance(config, Mapping):
-        raise ValueError(f"faults: expected a mapping, got {config!r}")
-    kind = config.get("kind")
-    if kind not in _KINDS:
-        raise ValueError(f"faults: unknown kind={kind!r} (allowed: {', '.join(_KINDS)})")
-    return _KINDS[kind](config)

@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
-from flexlink_faults.validation import boolean, check_keys, integer, non_negative, positive
-from flexlink_sim.timebase import period_to_ns
+from flexlink_common.timebase import period_to_ns
+from flexlink_common.validation import boolean, check_keys, integer, non_negative, positive
 
 from .fake_hil import FakeCardConfig
 from .motor import MotorParams

@@ -33,9 +33,7 @@ one lock.
 
 from __future__ import annotations
 
-import ctypes
 import json
-import os
 import sys
 import threading
 import time
@@ -49,12 +47,15 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from flexlink_common import topics
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, make_executor, run
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
+from flexlink_common.rt import tune_thread
 
-from .config import DriverConfig, defaults
+from .config import DriverConfig
 from .core import DriverCore, Event, SamplePhase
+from .driver_params import DEFAULTS, DESCRIPTIONS
 from .fake_hil import fake_api
 from .hil import CardSession, HardwareUnavailable, HilApi, error_text, load_quanser
 from .samples import SampleLog
@@ -72,7 +73,8 @@ class DriverNode(LifecycleNode):
         super().__init__("driver", namespace=topics.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True)
         try:
-            self.cfg = cfg = DriverConfig.from_mapping(read_parameters(self, defaults()))
+            self.cfg = cfg = DriverConfig.from_mapping(
+                read_parameters(self, DEFAULTS, DESCRIPTIONS))
         except ValueError as e:
             raise ConfigError(str(e)) from e
         # node_main.run's executor. Default "single": rclpy 7.1.6's EventsExecutor keeps the
@@ -96,7 +98,7 @@ class DriverNode(LifecycleNode):
         self._thread: threading.Thread | None = None
         self._pending_start = False  # active, waiting for the graph before the task starts
         self._ended: str | None = None  # set by the loop thread: "finished" or a failure
-        self._said: dict[str, int] = {}
+        self._said = CountedLog(self.get_logger())
         self._status_every = max(1, round(cfg.status_period / cfg.period))
         self.samples = SampleLog(bool(cfg.samples_file))
         self._samples_saved = False
@@ -301,19 +303,9 @@ class DriverNode(LifecycleNode):
             self._ended = ended
 
     def _tune_thread(self) -> None:
-        """Tight sleeps (1 µs timer slack) and, if asked, SCHED_FIFO for the loop thread (as
-        the simulated plant's tick thread)."""
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(29, 1, 0, 0, 0)  # PR_SET_TIMERSLACK
-        except (OSError, AttributeError):
-            pass
-        prio = self.cfg.realtime_priority
-        if prio > 0:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
-            except (OSError, AttributeError) as e:
-                self.get_logger().warning(f"realtime_priority {prio}: SCHED_FIFO refused "
-                                          f"({e}); running with normal scheduling")
+        refused = tune_thread(self.cfg.realtime_priority)
+        if refused:
+            self.get_logger().warning(refused)
 
     def _events(self, t_ns: int, events: Sequence[Event]) -> None:
         log = self.get_logger()
@@ -424,10 +416,7 @@ class DriverNode(LifecycleNode):
             self.get_logger().error(f"{where}: {e}")
 
     def _say(self, key: str, text: str) -> None:
-        """Log the 1st, 1000th, 2000th… occurrence of a repeated warning."""
-        n = self._said[key] = self._said.get(key, 0) + 1
-        if n == 1 or n % 1000 == 0:
-            self.get_logger().warning(f"{text} ({n} so far)")
+        self._said.warn(key, text)
 
     def _stats_json(self) -> str:
         with self._lock:

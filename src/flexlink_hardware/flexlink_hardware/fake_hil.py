@@ -37,7 +37,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any, TextIO
 
-from flexlink_faults.validation import boolean, check_keys, integer, non_negative, real
+from flexlink_common.validation import boolean, check_keys, integer, non_negative, real
 from flexlink_sim.params import LinkParams
 from flexlink_sim.plant import Plant, PlantConfig
 from flexlink_sim.sensors import RigSensorConfig, RigSensors

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from flexlink_faults.validation import check_keys, positive
+from flexlink_common.validation import check_keys, positive
 
 TRIP_REASONS = ("deflection", "angle", "nonfinite")
 

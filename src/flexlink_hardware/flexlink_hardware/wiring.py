@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from flexlink_faults.validation import check_keys, integer, positive
+from flexlink_common.validation import check_keys, integer, positive
 
 # Quanser calibrates the strain gauge as a deflection angle α per volt (tip ≈ l·α)
 from flexlink_sim.sensors import QUANSER_ALPHA_PER_VOLT

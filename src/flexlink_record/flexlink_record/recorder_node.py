@@ -42,25 +42,8 @@ from .recorder import (
     discover,
     presubscribe_topics,
 )
+from .recorder_params import DEFAULTS, DESCRIPTIONS
 from .storage import RUN_METADATA, BagWriter, WriterOptions, project_version
-
-DEFAULTS: dict[str, Any] = {
-    "output": "",               # the bag: NAME.mcap (a file) or a directory (rosbag2 layout)
-    "topics": "",               # space-separated names (relative: in the node's namespace)
-    "regex": "",                # topics whose full name matches; with topics: either
-    "exclude_regex": "",
-    "include_hidden": False,
-    "presubscribe": True,       # subscribe to the contract's topics before they exist
-    "compression": "zstd",      # zstd | lz4 | none
-    "chunk_size": 1048576,      # bytes of messages per chunk
-    "flush_period": 0.5,        # s: a chunk is closed at least this often (SIGKILL loss)
-    "queue_depth": 5000,        # KEEP_LAST depth of every recording subscription (5 s)
-    "discovery_period": 0.25,   # s between looks at the graph for new topics and nodes
-    "batch_period": 0.02,       # s the recording thread lets messages gather after a take
-    "nice": 10,                 # niceness of the recording thread (0: as the process)
-    "scenario": "",
-    "overwrite": False,
-}
 
 
 def parse_cli(argv: Sequence[str]) -> argparse.Namespace:
@@ -95,7 +78,7 @@ class RecorderNode(Node):
     def __init__(self, cli: argparse.Namespace, argv: Sequence[str]) -> None:
         super().__init__("recorder", namespace="/flexlink",
                          automatically_declare_parameters_from_overrides=True)
-        p = read_parameters(self, DEFAULTS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         cfg = self._merge(p, cli)
         if not cfg["output"]:
             raise ConfigError("no output: give --output PATH (or the parameter output)")

@@ -5,7 +5,7 @@ piece of code whatever the run came from. Sample k of the run is the joint_state
 with stamp t_k; the torque_command, torque_applied, controller_state and fault_state that
 answer it carry the same stamp (interfaces.md), and are joined on it. Messages are read
 back with flexlink_common.topics' own layout functions (the decoded messages have the
-fields of sensor_msgs/JointState), times converted with flexlink_sim.timebase.seconds.
+fields of sensor_msgs/JointState), times converted with flexlink_common.timebase.seconds.
 
 A sample whose answers are not all in the bag (typically the last one, in flight when the
 graph stopped) is left out and counted in ``meta["incomplete_samples"]``.
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from flexlink_common import topics as T
-from flexlink_sim.timebase import seconds
+from flexlink_common.timebase import seconds
 from flexlink_study.rundata import RunData
 
 from .reader import BagReader
@@ -151,7 +151,7 @@ def run_data(reader: BagReader) -> RunData:
     fs = answers.get(T.FAULT_STATE)
     if fs is not None:
         U = col(lambda k: fs[k].get("U", math.nan))
-        fault_active = np.array([fs[k].get("active", 0.0) > 0.5 for k in complete], dtype=bool)
+        fault_active = np.array([fs[k].get("active", 0.0) > 0.0 for k in complete], dtype=bool)
     else:
         warnings.append(f"no {T.FAULT_STATE} in the bag: U is NaN, no fault is shaded")
         U = np.full(n, math.nan)

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from .validation import as_floats, check_known, check_number
+from flexlink_common.validation import check_keys, non_negative, positive
 
 POSITIVE = {"EI", "l", "m", "I"}  # C and T may be 0
 
@@ -32,15 +32,15 @@ class LinkParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            check_number("link parameter", f.name, getattr(self, f.name),
-                         positive=f.name in POSITIVE, non_negative=f.name not in POSITIVE)
+            check = positive if f.name in POSITIVE else non_negative
+            object.__setattr__(self, f.name, check("link parameter", f.name,
+                                                   getattr(self, f.name)))
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> LinkParams:
         """Build from a mapping (e.g. a YAML section); unknown keys are refused by name."""
-        names = [f.name for f in fields(cls)]
-        check_known("link parameter", values, names)
-        return cls(**as_floats(values, names))
+        check_keys("link parameter", values, [f.name for f in fields(cls)])
+        return cls(**values)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

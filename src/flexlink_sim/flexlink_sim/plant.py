@@ -14,12 +14,13 @@ from typing import Any
 
 import numpy as np
 
+from flexlink_common.timebase import period_to_ns, seconds
+from flexlink_common.validation import check_keys, integer, positive, real
+
 from .fd_model import FDLinkModel, Outputs
 from .fd_scheme import PAPER_DT, FDStepper
 from .params import LinkParams
 from .sensors import IdealSensors, Measurement, RigSensorConfig, RigSensors, Sensors
-from .timebase import period_to_ns, seconds
-from .validation import as_floats, check_known, check_number
 from .zoh import ZOHStepper
 
 INTEGRATORS = ("zoh", "fd")
@@ -68,16 +69,18 @@ class PlantConfig:
         if self.initial_state not in INITIAL_STATES:
             raise ValueError(
                 f"initial_state must be one of {INITIAL_STATES}, got {self.initial_state!r}")
+        where = "plant parameter"
+        object.__setattr__(self, "n_elements", integer(where, "n_elements", self.n_elements))
+        for name in ("period", "fd_dt", "torque_limit"):
+            object.__setattr__(self, name, positive(where, name, getattr(self, name)))
+        object.__setattr__(self, "xi0", real(where, "xi0", self.xi0))
         period_to_ns(self.period, "period")
-        check_number("plant parameter", "fd_dt", self.fd_dt, positive=True)
-        check_number("plant parameter", "torque_limit", self.torque_limit, positive=True)
-        check_number("plant parameter", "xi0", self.xi0)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> PlantConfig:
         """From a plain mapping (YAML): ``link`` and ``rig`` are sub-mappings."""
-        check_known("plant parameter", values, [f.name for f in fields(cls)])
-        kw = as_floats(values, ("period", "fd_dt", "torque_limit", "xi0"))
+        check_keys("plant parameter", values, [f.name for f in fields(cls)])
+        kw = dict(values)
         if "link" in kw and not isinstance(kw["link"], LinkParams):
             kw["link"] = LinkParams.from_mapping(kw["link"])
         if "rig" in kw and not isinstance(kw["rig"], RigSensorConfig):

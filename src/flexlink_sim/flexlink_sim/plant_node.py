@@ -25,13 +25,10 @@ itself after round(duration/period)+1 samples (as flexlink_study.closed_loop.run
 
 from __future__ import annotations
 
-import ctypes
 import json
-import os
 import sys
 import threading
 import time
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -42,37 +39,23 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 
 from flexlink_common import topics as tp
-from flexlink_common.liveness import worth_saying
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CLOCK_QOS, CONTROL_QOS, DISPLAY_QOS, LOOP_INPUT_QOS
+from flexlink_common.rt import tune_thread
+from flexlink_common.timebase import period_to_ns
 from flexlink_common.torque_hold import TorqueHold
+from flexlink_common.validation import positive
 from flexlink_sim.plant import Plant, PlantConfig, sanitize_torque
-from flexlink_sim.timebase import period_to_ns
-
-MODES = ("realtime", "lockstep")
-
-DEFAULTS: dict[str, Any] = {
-    "mode": "realtime",
-    "duration": 0.0,  # s of sample time; 0: until stopped
-    "plant": asdict(PlantConfig()),  # the library's defaults, the paper's link
-    "watchdog_timeout": 0.1,  # s without a fresh torque_applied → zero torque (realtime)
-    "lockstep_resend": 1.0,  # s before an unanswered sample is published again (lockstep)
-    "clock_period": 0.01,  # s of sample time between /clock messages (lockstep)
-    "profile_period": 0.01,  # s between deflection_profile messages
-    "shape_period": 0.02,  # s between link_shape markers (50 Hz)
-    "min_subscribers": 1,  # joint_states subscriptions to wait for before sample 0
-    "realtime_priority": 0,  # SCHED_FIFO priority of the tick thread (0: normal)
-    "samples_file": "",  # .npz of every sample, written at the end
-    "executor": "events",
-}
+from flexlink_sim.plant_params import DEFAULTS, DESCRIPTIONS, MODES
 
 
 def _positive(p: dict, name: str) -> float:
-    v = p[name]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or v == float("inf"):
-        raise ConfigError(f"parameter {name} must be a positive number, got {v!r}")
-    return float(v)
+    try:
+        return positive("parameter", name, p[name])
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
 
 
 class PlantNode(Node):
@@ -80,7 +63,7 @@ class PlantNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("plant", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         if p["mode"] not in MODES:
             raise ConfigError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
         self.mode = p["mode"]
@@ -114,6 +97,7 @@ class PlantNode(Node):
         self.lock = threading.Lock()
         self.log = Log(self.samples_file != "")
         self.rejected = {"nonfinite": 0, "clipped": 0, "layout": 0, "stale": 0, "resent": 0}
+        self.said = CountedLog(self.get_logger(), self.rejected)
         self.done = Future()
         self.exit_code = 0
         self._stop = threading.Event()
@@ -203,9 +187,7 @@ class PlantNode(Node):
             self._count(status, f"torque_applied {value!r} at t={t_ns} ns: {status}")
 
     def _count(self, what: str, text: str) -> None:
-        self.rejected[what] = self.rejected.get(what, 0) + 1
-        if worth_saying(self.rejected[what]):
-            self.get_logger().warning(f"{text} (#{self.rejected[what]} of its kind)")
+        self.said.warn(what, text)
 
     # -- lockstep ----------------------------------------------------------------------
     def _lockstep_answer(self, t_ns: int, value: float) -> None:
@@ -280,18 +262,9 @@ class PlantNode(Node):
             self._publish_sample()
 
     def _tune_thread(self) -> None:
-        """Tight sleeps (1 µs timer slack) and, if asked, SCHED_FIFO for this thread."""
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(29, 1, 0, 0, 0)  # PR_SET_TIMERSLACK
-        except (OSError, AttributeError):
-            pass
-        if self.priority > 0:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
-            except (OSError, AttributeError) as e:
-                self.get_logger().warning(
-                    f"realtime_priority {self.priority}: SCHED_FIFO refused ({e}); "
-                    "running with normal scheduling")
+        refused = tune_thread(self.priority)
+        if refused:
+            self.get_logger().warning(refused)
 
     # -- end ---------------------------------------------------------------------------
     def _finish(self) -> None:

@@ -18,8 +18,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from flexlink_common.validation import check_keys, integer, non_negative, positive
+
 from .fd_model import Outputs
-from .validation import check_known, check_number
 
 # Quanser calibrates the strain gauge as a deflection angle α ≈ 0.0606 rad/V, so the tip
 # deflection is ≈ l·α per volt.
@@ -70,16 +71,22 @@ class RigSensorConfig:
 
     def __post_init__(self) -> None:
         integers = ("encoder_counts", "adc_bits", "seed")
-        positive = ("encoder_counts", "velocity_cutoff_hz", "gauge_m_per_volt", "adc_bits",
+        positive_names = ("encoder_counts", "velocity_cutoff_hz", "gauge_m_per_volt", "adc_bits",
                     "adc_range_v")
+        where = "rig sensor parameter"
         for f in fields(self):
-            check_number("rig sensor parameter", f.name, getattr(self, f.name),
-                         positive=f.name in positive, non_negative=f.name == "noise_std_v",
-                         integer=f.name in integers)
+            value = getattr(self, f.name)
+            if f.name in integers:
+                value = integer(where, f.name, value, minimum=0 if f.name == "seed" else 1)
+            elif f.name in positive_names:
+                value = positive(where, f.name, value)
+            else:
+                value = non_negative(where, f.name, value)
+            object.__setattr__(self, f.name, value)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> RigSensorConfig:
-        check_known("rig sensor parameter", values, [f.name for f in fields(cls)])
+        check_keys("rig sensor parameter", values, [f.name for f in fields(cls)])
         return cls(**values)
 
 

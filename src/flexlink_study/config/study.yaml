@@ -38,5 +38,5 @@ departures:
     departure: "dead-zone and faults switched off"
   - label: diftc_stuck
     controller: diftc
-    injector: {faults: {kind: stuck, intervals: [[2.0, 4.0]]}}
+    injector: {faults: {kind: stuck, stuck: {t_s: [2.0], t_e: [4.0]}}}
     departure: "stuck actuator on [2, 4) s instead of (40) (Remark 7)"

@@ -6,7 +6,8 @@ run through the ROS graph reproduces :func:`run` sample for sample.
 
     sample k:  m_k = plant.sample()             (sensors at t_k)
                u_k = controller.update(m_k)     (adaptive states advance to k+1)
-               ϖ_k = injector.apply(t_k, u_k)   (dead-zone, then fault schedule)
+               ϖ_k = injector.apply(t_k, u_k)   (dead-zone, then the fault law over the
+                                                 hold interval [t_k, t_k+1))
                plant.advance(ϖ_k)               (ϖ_k held over [t_k, t_{k+1}))
 """
 
@@ -50,7 +51,7 @@ class Scenario:
         # refused here, with its message, before any run starts
         make_controller(self.controller, self.gains, sample_period=self.plant.period,
                         xi_d=self.xi_d)
-        make_injector(self.injector)
+        make_injector(self.injector, self.plant.period)
 
     @property
     def n_samples(self) -> int:
@@ -76,7 +77,7 @@ def run(sc: Scenario, progress: Callable[[float], None] | None = None) -> RunDat
     plant = Plant(sc.plant)
     ctrl = make_controller(sc.controller, sc.gains, sample_period=sc.plant.period,
                            xi_d=sc.xi_d)
-    inj = make_injector(sc.injector)
+    inj = make_injector(sc.injector, sc.plant.period)
     rec = RunRecorder(sc.controller, sc.describe())
     n = sc.n_samples
     profile_every = max(1, round(sc.profile_period / sc.plant.period))
@@ -86,7 +87,7 @@ def run(sc: Scenario, progress: Callable[[float], None] | None = None) -> RunDat
         t = plant.t
         m = plant.sample()
         out = ctrl.update(Sample(t, m.xi, m.xi_dot, m.c_l))
-        a = inj.apply(t, out.u)
+        a = inj.apply(plant.t_ns, out.u)
         rec.add(t=t, xi=m.xi, xi_dot=m.xi_dot, c_l=m.c_l, c_l_dot=m.c_l_dot, xi_d=ctrl.xi_d,
                 u=out.u, U=a.U, varpi=a.varpi, fault_active=a.fault.active, state=out.state)
         if k % profile_every == 0:

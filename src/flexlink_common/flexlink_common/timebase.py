@@ -26,5 +26,7 @@ def seconds(t_ns: int) -> float:
 
 
 def split_ns(t_ns: int) -> tuple[int, int]:
-    """Integer nanoseconds → (sec, nanosec) as in builtin_interfaces/Time."""
+    """Integer nanoseconds ≥ 0 → (sec, nanosec) as in builtin_interfaces/Time."""
+    if t_ns < 0:
+        raise ValueError(f"a stamp must be >= 0 ns, got {t_ns}")
     return t_ns // 1_000_000_000, t_ns % 1_000_000_000

@@ -22,8 +22,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .qos import CONTROL_QOS
-from .topics import NAMESPACE
+from flexlink_common.qos import CONTROL_QOS
+from flexlink_common.topics import NAMESPACE
 
 # a watcher in Python may fall behind a 1 kHz loop for a while: a deep reader history
 PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100_000,

@@ -1,0 +1,61 @@
+"""The controller node's parameters: its defaults (every controller's gains from
+flexlink_control.gains' dataclasses, the paper's) and what each one means. The build writes
+share/flexlink_control/config/controller.yaml from these (flexlink_common.param_file)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from flexlink_control.gains import GAINS, to_dict
+
+DEFAULTS: dict[str, Any] = {
+    "controller": "diftc",
+    "xi_d": math.pi / 4,
+    "sample_period": 1e-3,
+    "sample_timeout": 0.5,
+    "executor": "events",
+    **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
+}
+RUNTIME = ("xi_d", "use_sim_time")
+"""The parameters that may change while the node runs."""
+
+_GAIN_TEXT = {
+    "eta": "eta: weight of xi_dot in U_b = eta xi_dot + delta xi_e",
+    "delta": "delta: weight of xi_e in U_b",
+    "gamma": "gamma of iota (19)",
+    "k_xi": "k_xi: angle-error gain",
+    "r": "r of the robust term of iota (19)",
+    "k": "k: gain on U_b",
+    "k1": "k1: gain of the deflection terms",
+    "phi_aleph": "phi_aleph: rate of the aleph_hat law (23), 1/s",
+    "phi_omega": "phi_omega: rate of the omega_hat law (22), 1/s",
+    "sigma_hat0": "sigma_hat(0) = [d_r, d_r rho_r, d_l, d_l rho_l] estimates at t = 0",
+    "aleph_hat0": "aleph_hat(0)",
+    "omega_hat0": "omega_hat(0)",
+    "Omega_lower": "lower corner of the box Omega that keeps sigma_hat (24)",
+    "Omega_upper": "upper corner of the box Omega",
+    "rho_h": "[choice] 1/(N m): sharpness of the smooth inverse's indicators (10)",
+    "Gamma_sigma": "[choice] sigma_hat adaptation gain Gamma_sigma (diagonal, 4 values) (24)",
+    "omega_leak": "[choice] zero: (22) as written | initial: leak toward omega_hat(0) (Lemma 1)",
+    "T": "N: the plant's axial tension, as the law uses it",
+    "I": "kg m^2: the plant's hub inertia, as the law uses it",
+    "k_d": "k_d: rate gain of PDC",
+    "k_p": "k_p: angle gain of PDC",
+}
+
+DESCRIPTIONS: dict[str, str] = {
+    "controller": "diftc | pdc | bc | ftc: the law, with its gains from the section of that name",
+    "xi_d": "rad: reference hub angle xi_d (pi/4); may be set while running",
+    "sample_period": "s: the plant's period (the adaptive laws' nominal Euler step)",
+    "sample_timeout": "s without joint_states before saying they stopped",
+    "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+    **{f"{name}.{key}": f"{name}: {_GAIN_TEXT[key]}"
+       for name, cls in GAINS.items() for key in to_dict(cls())},
+}
+
+PARAM_FILES = [("controller.yaml", "Parameters of the controller node (flexlink_control "
+                "controller); the gains are the paper's (model.md sections 5-6).", DEFAULTS,
+                DESCRIPTIONS)]
+USAGE = ("ros2 run flexlink_control controller --ros-args --params-file "
+         "share/flexlink_control/config/{name} [-p controller:=pdc] [-p pdc.k_p:=10.0]")

@@ -1,0 +1,54 @@
+"""The fault-injector node's parameters: the library's one schema (flexlink_faults.injector)
+with the paper's values, plus the node's own, and what each one means. The build writes
+share/flexlink_faults/config/injector_node.yaml from these (flexlink_common.param_file)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
+
+DEFAULTS: dict[str, Any] = {
+    **INJECTOR_DEFAULTS,  # deadzone.*, faults.*
+    "sample_period": 1e-3,
+    "command_timeout": 0.5,
+    "executor": "events",
+}
+
+DESCRIPTIONS: dict[str, str] = {
+    "deadzone.enabled": "apply the dead-zone (5); false with real hardware (it is physical)",
+    "deadzone.d_r": "dead-zone right slope d_r",
+    "deadzone.d_l": "dead-zone left slope d_l",
+    "deadzone.rho_r": "N m: dead-zone right breakpoint rho_r > 0",
+    "deadzone.rho_l": "N m: dead-zone left breakpoint rho_l < 0",
+    "faults.enabled": "apply the fault schedule (16)",
+    "faults.kind": "none | paper40 | intervals | random | stuck: the section below that is used",
+    "faults.paper40.phi": "(40): remaining effectiveness phi on (o-1, o), o odd",
+    "faults.paper40.amplitude": "(40): N m, bias amplitude of amplitude exp(-rate t)",
+    "faults.paper40.rate": "(40): 1/s, bias decay rate",
+    "faults.paper40.horizon": "(40): s, no fault from then on; 0: the faults recur for ever",
+    "faults.intervals.t_s": "s: onset of each fault j (on [t_s, t_e)); a 1-list applies to all",
+    "faults.intervals.t_e": "s: end of each fault j",
+    "faults.intervals.phi": "effectiveness phi_j of each fault, in (0, 1]",
+    "faults.intervals.bias": "N m: bias value (constant) or amplitude (exp_decay, sine)",
+    "faults.intervals.bias_kind": "constant | exp_decay | sine, per fault",
+    "faults.intervals.bias_rate": "1/s: decay rate of an exp_decay bias",
+    "faults.intervals.bias_frequency_hz": "Hz: frequency of a sine bias",
+    "faults.random.seed": "seed of the random recurring faults (drawn once)",
+    "faults.random.horizon": "s: no onset from then on",
+    "faults.random.gap": "s: [low, high] of the healthy gap before each fault",
+    "faults.random.length": "s: [low, high] of each fault's duration",
+    "faults.random.phi": "[low, high] of each fault's effectiveness",
+    "faults.random.bias": "N m: [low, high] of each fault's constant bias",
+    "faults.stuck.t_s": "s: onset of each stuck-actuator window (varpi frozen on [t_s, t_e))",
+    "faults.stuck.t_e": "s: end of each stuck-actuator window",
+    "sample_period": "s: the plant's period: each command is held, and faulted, over it",
+    "command_timeout": "s without torque_command before saying they stopped",
+    "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+}
+
+PARAM_FILES = [("injector_node.yaml", "Parameters of the fault-injector node (flexlink_faults "
+                "injector): the paper's dead-zone (5) and faults (40).", DEFAULTS,
+                DESCRIPTIONS)]
+USAGE = ("ros2 run flexlink_faults injector --ros-args --params-file "
+         "share/flexlink_faults/config/{name} [-p faults.kind:=none]")
