@@ -103,5 +103,6 @@ def markdown_table(rows: dict[str, dict[str, float | bool | None]]) -> str:
         for r in labels:
             v = rows[r].get(key)
             cells.append("never" if key == "cl_settle_time_s" and v is None else _fmt(v))
-        lines.append(f"| {text} | " + " | ".join(cells) + " |")
+        label = text.replace("|", "\\|")  # a literal bar inside a markdown cell
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
