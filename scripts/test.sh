@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The test command: set-up, lint, then the whole pytest suite (unit + node processes).
+# The test command: set-up, lint, type check, then the whole pytest suite (unit + node processes).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/setup.sh"
@@ -8,5 +8,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 echo "[test] ruff"
 ruff check .
+echo "[test] mypy (the pure libraries)"
+mypy
 echo "[test] pytest"
 python -m pytest "$@"

@@ -186,3 +186,14 @@ def test_too_long_sample_period_refused(name):
         make_controller(name, sample_period=20.0)
     with pytest.raises(ValueError, match="sample_period"):
         make_controller(name, sample_period=-1e-3)
+
+
+def test_diftc_U_d_equals_the_value_worked_by_hand():
+    """(19) at S with the paper's gains, worked on paper (not with this code):
+    xi_e = 0.3 - pi/4 = -0.485398; U_b = 0.2 + 0.05 xi_e = 0.175730;
+    iota = 1 + (0.01*0.01^2 + 0.20019*0.2^2 + 4.5*0.235611)/3.2 + 0.09/sqrt(0.0027793 + 0.0289)
+         = 1 + 0.333831 + 0.505655 = 1.839486;  U_d = -1 * iota * U_b = -0.323253."""
+    out = make_controller("diftc").update(S)
+    assert out.state["U_b"] == pytest.approx(0.175730, abs=1e-6)
+    assert out.state["iota"] == pytest.approx(1.839486, abs=2e-6)
+    assert out.state["U_d"] == pytest.approx(-0.323253, abs=1e-6)

@@ -163,6 +163,25 @@ def test_torque_sanitizing():
     assert sanitize_torque(0.3, 1.0) == (0.3, "ok")
     assert sanitize_torque(3.0, 1.0) == (1.0, "clipped")
     assert sanitize_torque(-3.0, 1.0) == (-1.0, "clipped")
+
+
+def test_torque_is_clipped_exactly_at_the_limit():
+    """Not at twice the limit, not a little above it: the limit is the largest torque applied."""
+    limit = 10.0
+    up, down = math.nextafter(limit, math.inf), math.nextafter(-limit, -math.inf)
+    assert sanitize_torque(limit, limit) == (limit, "ok")
+    assert sanitize_torque(-limit, limit) == (-limit, "ok")
+    assert sanitize_torque(up, limit) == (limit, "clipped")
+    assert sanitize_torque(down, limit) == (-limit, "clipped")
+    assert sanitize_torque(1.5 * limit, limit) == (limit, "clipped")
+    plant = Plant(PlantConfig(torque_limit=limit))
+    for requested in (1.01 * limit, -1.01 * limit, 1.99 * limit):
+        plant.advance(requested)
+        assert plant.varpi == math.copysign(limit, requested)
+    assert plant.rejected["clipped"] == 3
+
+
+def test_torque_sanitizing_refuses_non_numbers():
     for bad in (math.nan, math.inf, -math.inf, None, "x"):
         assert sanitize_torque(bad, 1.0) == (0.0, "nonfinite")
 

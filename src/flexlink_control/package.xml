@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>flexlink_control</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>DIFTC (Cao, Liu, Xu 2024) and the comparison controllers PDC, BC, FTC, and the controller node.</description>
   <maintainer email="dev@flexlink.invalid">flexlink developers</maintainer>
   <license>Apache-2.0</license>

@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>flexlink_record</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Every flexlink run recorded to MCAP (the layout `ros2 bag record -s mcap` writes), replayed, and turned into the study's figures and metrics: executables recorder, replay, report.</description>
   <maintainer email="dev@flexlink.invalid">flexlink developers</maintainer>
   <license>Apache-2.0</license>

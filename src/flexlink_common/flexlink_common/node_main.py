@@ -31,13 +31,13 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 
+from .validation import ConfigError
+
 EXIT_CONFIG = 2
 EXIT_FAILURE = 1
 EXECUTORS = ("events", "single")
-
-
-class ConfigError(ValueError):
-    """A parameter or file that stops a node at start."""
+__all__ = ["EXIT_CONFIG", "EXIT_FAILURE", "ConfigError", "run", "run_nodes", "make_executor",
+           "steady_timer", "when_ready", "default_network_env"]
 
 
 def default_network_env() -> None:

@@ -7,6 +7,10 @@ import numbers
 from collections.abc import Iterable, Mapping
 
 
+class ConfigError(ValueError):
+    """A parameter or file that stops a node at start (exit code 2, one line naming it)."""
+
+
 def check_keys(
     where: str, config: object, allowed: Iterable[str], required: Iterable[str] = ()
 ) -> Mapping:

@@ -114,8 +114,7 @@ class Injector:
 
 def _section(where: str, given: object, defaults: Mapping[str, Any]) -> dict[str, Any]:
     """defaults updated with given (a mapping whose keys must be among the defaults')."""
-    check_keys(where, given, tuple(defaults))
-    return {**defaults, **dict(given)}  # type: ignore[arg-type]
+    return {**defaults, **check_keys(where, given, tuple(defaults))}
 
 
 def _lists(where: str, section: Mapping[str, Any], names: Sequence[str]) -> list[tuple]:

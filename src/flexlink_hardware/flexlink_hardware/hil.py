@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from flexlink_common.node_main import ConfigError
+from flexlink_common.validation import ConfigError
 
 from .wiring import Wiring
 

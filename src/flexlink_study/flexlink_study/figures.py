@@ -35,8 +35,8 @@ def fault_intervals(run: RunData) -> list[tuple[float, float]]:
     if not len(a):
         return []
     edges = np.diff(a.astype(int))
-    starts = list(np.nonzero(edges == 1)[0] + 1)
-    ends = list(np.nonzero(edges == -1)[0] + 1)
+    starts = [int(i) for i in np.nonzero(edges == 1)[0] + 1]
+    ends = [int(i) for i in np.nonzero(edges == -1)[0] + 1]
     if a[0]:
         starts.insert(0, 0)
     if a[-1]:
@@ -119,7 +119,7 @@ def inputs(run: RunData, path: Path) -> Path:
 
 def adaptive(run: RunData, path: Path) -> Path:
     plt = _plt()
-    names = [n for n in ("omega_hat", "aleph_hat") if n in run.state]
+    names: list[str] = [n for n in ("omega_hat", "aleph_hat") if n in run.state]
     sig = [n for n in run.state if n.startswith("sigma_hat_")]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for n in names:
