@@ -61,7 +61,8 @@ def expected(path) -> dict[str, np.ndarray]:
            "u": np.array([tc[k].effort[0] for k in stamps]),
            "varpi": np.array([ta[k].effort[0] for k in stamps]),
            "U": np.array([fault[k]["U"] for k in stamps]),
-           "fault_active": np.array([fault[k]["active"] for k in stamps]),
+           "fault_active": np.array([float(fault[k]["active"] > 0) for k in stamps]),
+           "fault_fraction": np.array([fault[k]["active"] for k in stamps]),
            "fault_phi": np.array([fault[k]["phi"] for k in stamps]),
            "fault_U_f": np.array([fault[k]["U_f"] for k in stamps])}
     for name in named[stamps[0]]:

@@ -9,7 +9,7 @@ a pandas column, a unit and a description (:func:`signals`):
 
 * joint_states: ``xi``, ``xi_dot``, ``c_l``, ``c_l_dot``; the reference ``xi_d``;
 * ``u`` (torque_command), ``U`` (the dead-zone output), ``varpi`` (torque_applied),
-  ``fault_active``, ``fault_phi``, ``fault_U_f`` (fault_state);
+  ``fault_active``, ``fault_fraction``, ``fault_phi``, ``fault_U_f`` (fault_state);
 * ``ctrl_<name>``: every value of controller_state (U_b, iota, U_d, omega_hat, ...);
 * ``profile_c_<i>``: c(ν_i, t) from deflection_profile, at the samples that carry one and
   NaN at the others (it comes at a reduced rate); the ν_i are in the file's metadata.
@@ -48,10 +48,13 @@ _BASE = (
     ("u", "N*m", "controller command u (torque_command)"),
     ("U", "N*m", "dead-zone output U (fault_state)"),
     ("varpi", "N*m", "applied torque ϖ (torque_applied)"),
-    ("fault_active", "1", "1 while a fault interval is active (fault_state)"),
+    ("fault_active", "1", "1 if any part of the sample's hold interval is in a fault "
+     "(fault_state active > 0)"),
 )
-_FAULT = {"phi": ("1", "remaining effectiveness φ of the active fault (fault_state)"),
-          "U_f": ("N*m", "floating bias U_f of the active fault (fault_state)")}
+_FAULT = {"active": ("fraction", "1", "fraction of the hold interval inside a fault "
+                     "(fault_state active)"),
+          "phi": ("phi", "1", "remaining effectiveness φ of the active fault (fault_state)"),
+          "U_f": ("U_f", "N*m", "floating bias U_f of the active fault (fault_state)")}
 _STATE_UNITS = {"U_b": "rad/s", "U_d": "N*m", "u": "N*m", "v": "N*m", "omega_hat": "1",
                 "xi_d": "rad"}
 _NO_UNIT = "paper units"  # an adaptive state whose unit the paper's gains absorb
@@ -70,8 +73,8 @@ def signals(run: RunData) -> list[Signal]:
     out = [Signal(n, u, d, np.asarray(getattr(run, n), dtype=float)) for n, u, d in _BASE]
     for name, values in run.meta.get("fault_values", {}).items():
         if name in _FAULT:
-            unit, text = _FAULT[name]
-            out.append(Signal(f"fault_{name}", unit, text, np.asarray(values, dtype=float)))
+            label, unit, text = _FAULT[name]
+            out.append(Signal(f"fault_{label}", unit, text, np.asarray(values, dtype=float)))
     for name, values in run.state.items():
         out.append(Signal(f"ctrl_{name}", _STATE_UNITS.get(name, _NO_UNIT),
                           f"controller_state {name} ({run.controller})",
