@@ -153,7 +153,7 @@ def format_summary(s: BagSummary) -> str:
                      f"({s.late / s.samples:.4%}; answer on {s.late_answer_topic} after the "
                      f"next sample)   unanswered {s.unanswered}")
     if s.lost is None:
-        lines.append("lost       no loss record (bag not closed by the recorder)")
+        lines.append("lost       no loss record (not written by the recorder, or not closed)")
     else:
         bad = {t: v.get("lost") for t, v in sorted(s.lost.items()) if v.get("lost") != 0}
         lines.append("lost       " + (", ".join(f"{t} {'unknown' if n is None else n}"
