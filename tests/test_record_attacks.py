@@ -93,7 +93,15 @@ def test_garbage_after_the_magic_is_exit_1(whole, tmp_path, domain):
     junk.write_bytes(bag.read_bytes()[:8] + bytes(range(256)) * 40)
     only_magic = tmp_path / "magic.mcap"
     only_magic.write_bytes(bag.read_bytes()[:8])
-    for path in (junk, only_magic):
+    from mcap.stream_reader import StreamReader
+
+    with open(bag, "rb") as f:  # the end of the header record: magic + opcode + length + body
+        r = StreamReader(f)
+        next(r.records)
+        header_end = f.tell()
+    after_header = tmp_path / "header_then_junk.mcap"
+    after_header.write_bytes(bag.read_bytes()[:header_end] + b"\xff" * 5000)
+    for path in (junk, only_magic, after_header):
         p = _report(path, "--no-figures")
         _one_line_error(p)
         assert "not an MCAP bag" in p.stderr and "metric" not in p.stdout

@@ -115,6 +115,7 @@ class BagReader:
             records = reader.records
             end = f.tell()  # end of the last complete record
             first = True
+            after_header = 0  # records read after the header
             while True:
                 try:
                     record = next(records)
@@ -126,11 +127,16 @@ class BagReader:
                             f"{self.path}: not an MCAP bag: no valid header record after "
                             f"the MCAP magic ({type(e).__name__})") from None
                     if not (isinstance(e, EndOfFile) and end == self.file_size):
+                        if after_header == 0:
+                            raise NotMcapError(
+                                f"{self.path}: not an MCAP bag: nothing readable after its "
+                                f"header ({type(e).__name__} at byte {end})") from None
                         self._torn(end, e)
                     break
                 if first and not isinstance(record, Header):
                     raise NotMcapError(f"{self.path}: not an MCAP bag: the first record after "
                                        f"the magic is a {type(record).__name__}, not a Header")
+                after_header += 0 if first else 1
                 first = False
                 end = f.tell()
                 if isinstance(record, Chunk):
