@@ -54,24 +54,17 @@ class Source:
         self.spin.start()
         self.stop = threading.Event()
 
-    def wait_matched(self, timeout: float = 20.0) -> None:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if all(p.get_subscription_count() >= 1 for p in self.pubs.values()):
-                time.sleep(0.3)  # discovery of the reverse direction settles
-                return
-            time.sleep(0.05)
-        missing = [k for k, p in self.pubs.items() if not p.get_subscription_count()]
-        raise AssertionError(f"recorder never subscribed to {missing}")
-
-    def wait_matched_topics(self, keys: tuple[str, ...], timeout: float = 20.0) -> None:
+    def wait_matched(self, keys: tuple[str, ...] | None = None, timeout: float = 20.0) -> None:
+        """Until the recorder subscribes to the publishers ``keys`` (None: all)."""
+        keys = tuple(self.pubs) if keys is None else keys
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if all(self.pubs[k].get_subscription_count() >= 1 for k in keys):
                 time.sleep(0.3)  # discovery of the reverse direction settles
                 return
             time.sleep(0.05)
-        raise AssertionError(f"recorder never subscribed to {keys}")
+        missing = [k for k in keys if not self.pubs[k].get_subscription_count()]
+        raise AssertionError(f"recorder never subscribed to {missing}")
 
     def publish(self, n: int | None, rate: float = 1000.0, skip: frozenset = frozenset(),
                 start: int = 0) -> None:
@@ -180,10 +173,7 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path, domain):
                     "--topics", "joint_states")
     src = Source(domain)
     try:
-        end = time.monotonic() + 20
-        while src.pubs["js"].get_subscription_count() < 1 and time.monotonic() < end:
-            time.sleep(0.05)
-        time.sleep(0.3)
+        src.wait_matched(("js",))
         src.publish(1500)
         end = time.monotonic() + 30  # a bound on waiting, not an assertion on time
         while _count_in_file(bag) < 1500 and time.monotonic() < end:
@@ -220,7 +210,7 @@ def test_lost_messages_are_counted_from_the_stamps(tmp_path, domain):
                     "torque_command")
     src = Source(domain)
     try:
-        src.wait_matched_topics(("js", "tc"))
+        src.wait_matched(("js", "tc"))
         src.publish(2000, skip=frozenset(range(500, 600)) | frozenset(range(1200, 1210)))
         os.kill(rec.proc.pid, signal.SIGSTOP)
         try:
@@ -277,7 +267,7 @@ def test_full_disk_is_one_line_a_readable_bag_and_exit_1(tmp_path, domain):
             preexec_fn=small_disk)
     src = Source(domain)
     try:
-        src.wait_matched_topics(("js",))
+        src.wait_matched(("js",))
         sent = threading.Thread(target=src.publish, args=(None,), daemon=True)
         sent.start()
         code = proc.wait(timeout=60)  # it ends by itself once the file is full
