@@ -109,6 +109,9 @@ def main(args: Sequence[str] | None = None) -> int:
     except NotMcapError as e:
         print(f"replay: {e}", file=sys.stderr)
         return 1
+    except OSError as e:
+        print(f"replay: {a.bag}: {e.strerror or e}", file=sys.stderr)
+        return 1
     for w in reader.warnings:
         print(f"[replay] WARNING {w}", file=sys.stderr)
     default_network_env()
