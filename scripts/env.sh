@@ -3,7 +3,6 @@
 # unless the caller already chose otherwise (docs/network.md).
 _flexlink_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export FLEXLINK_ROOT="$_flexlink_root"
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export MPLBACKEND=Agg
@@ -23,4 +22,5 @@ if [ -f "$_flexlink_root/ros2_ws/install/setup.bash" ]; then
   # DDS listens on loopback only (flexlink_common/network.py; FLEXLINK_NETWORK=1 opts out)
   eval "$(python -m flexlink_common.network 2>/dev/null)"
 fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 unset _flexlink_root

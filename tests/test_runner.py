@@ -30,7 +30,10 @@ def test_lockstep_run_stops_every_node_and_reports_its_exit(tmp_path):
     assert code == 0, out
     assert "plant: exit 0" in out
     assert "controller: exit 0 after SIGINT" in out and "injector: exit 0 after SIGINT" in out
-    assert f"ROS_DOMAIN_ID={domain}" in out and "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in out
+    assert f"ROS_DOMAIN_ID={domain}" in out
+    # the loopback profile keeps discovery and every socket here (tests/test_network.py)
+    assert "ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT" in out
+    assert "DDS on loopback only" in out
     assert len(np.load(samples)["t_ns"]) == 301
     assert "run complete" in (tmp_path / "plant.log").read_text()
 
@@ -107,13 +110,25 @@ def test_record_starts_the_recorder_first_and_stops_it_last(tmp_path):
 
 
 def test_discovery_stays_local_unless_asked(monkeypatch):
+    from flexlink_common.network import PROFILE_VARS, loopback_profile
+
     monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)
+    for v in (*PROFILE_VARS, "FLEXLINK_NETWORK", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.delenv(v, raising=False)
     env = run_graph.graph_env(run_graph.parse_args([]))
-    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    # the loopback-only profile, with the range it needs (LOCALHOST would add a transport
+    # on every interface: flexlink_common.network)
+    assert env[PROFILE_VARS[0]] == str(loopback_profile())
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
     assert env["ROS_DOMAIN_ID"] == str(graph.DEFAULT_DOMAIN_ID)
     env = run_graph.graph_env(run_graph.parse_args(["--discovery-range", "SUBNET",
                                                     "--domain-id", "7"]))
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET" and env["ROS_DOMAIN_ID"] == "7"
+    assert env[PROFILE_VARS[0]] == str(loopback_profile())  # still listening on loopback
+    # opting in to a network: no profile of ours, discovery on the subnet
+    monkeypatch.setenv("FLEXLINK_NETWORK", "1")
+    env = run_graph.graph_env(run_graph.parse_args([]))
+    assert PROFILE_VARS[0] not in env and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
 
 
 def test_bad_runner_options_are_refused():

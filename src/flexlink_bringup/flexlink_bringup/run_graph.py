@@ -30,7 +30,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO
 
-from flexlink_common.network import network_env
+from flexlink_common.network import RANGE_VAR, describe, network_env, opted_in
 
 from .graph import (
     DEFAULT_DOMAIN_ID,
@@ -209,7 +209,10 @@ def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespac
 
 def graph_env(a: argparse.Namespace) -> dict[str, str]:
     env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = a.discovery_range or "LOCALHOST"
+    if a.discovery_range:
+        env[RANGE_VAR] = a.discovery_range
+    elif not opted_in(env):
+        env[RANGE_VAR] = "LOCALHOST"
     network_env(env)  # loopback-only transport unless FLEXLINK_NETWORK or a profile of one's own
     if a.domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(a.domain_id)
@@ -296,7 +299,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     timeout = a.timeout if a.timeout is not None else 60.0 + 20.0 * a.duration
     print(f"[run_graph] {a.mode} graph, duration {a.duration or 'until Ctrl-C'} s, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
-          f"ROS_AUTOMATIC_DISCOVERY_RANGE={env['ROS_AUTOMATIC_DISCOVERY_RANGE']}", flush=True)
+          f"ROS_AUTOMATIC_DISCOVERY_RANGE={env['ROS_AUTOMATIC_DISCOVERY_RANGE']}, "
+          f"DDS {describe(env)}", flush=True)
     children: list[Child] = []
     plant: Child | None = None  # the process whose end is the end of the run
     reason, failed = "", False

@@ -27,7 +27,7 @@ from __future__ import annotations
 import os
 import shlex
 import sys
-from collections.abc import MutableMapping
+from collections.abc import Mapping, MutableMapping
 from pathlib import Path
 
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
@@ -50,9 +50,25 @@ def loopback_profile() -> Path | None:
     return None
 
 
+def opted_in(env: Mapping[str, str]) -> bool:
+    """Has the user opted in to a network with FLEXLINK_NETWORK?"""
+    return env.get(OPT_IN_VAR, "") not in ("", "0")
+
+
+def describe(env: Mapping[str, str]) -> str:
+    """One phrase: where DDS listens under ``env`` (after :func:`network_env`)."""
+    if opted_in(env):
+        return f"on every interface ({OPT_IN_VAR}=1)"
+    chosen = env.get(PROFILE_VARS[0], "")
+    ours = loopback_profile()
+    if ours is not None and chosen and Path(chosen).resolve() == ours:
+        return "on loopback only (flexlink_common/dds/loopback.xml)"
+    return f"as the profile {chosen} says" if chosen else "on every interface (no profile)"
+
+
 def network_env(env: MutableMapping[str, str]) -> MutableMapping[str, str]:
     """Apply the default (loopback only) to ``env`` where the user chose nothing else."""
-    if env.get(OPT_IN_VAR, "") not in ("", "0"):
+    if opted_in(env):
         env.setdefault(RANGE_VAR, "SUBNET")
         return env
     chosen = next((env[v] for v in PROFILE_VARS if env.get(v)), "")
