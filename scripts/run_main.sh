@@ -4,7 +4,7 @@
 #     injector as separate processes, lockstep), recorded to results/diftc.mcap;
 #  2. that bag's report: results/diftc_report/ (figures, metrics, info summary);
 #  3. the offline study of every controller and the departures: results/study/.
-# Discovery stays on this machine (env.sh: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+# DDS stays on this machine (env.sh: the loopback-only Fast DDS profile, docs/network.md).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/setup.sh"
