@@ -61,7 +61,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID "
                    f"or {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=RANGES, default=None,
-                   help="ROS_AUTOMATIC_DISCOVERY_RANGE (default: this machine; see docs/network.md)")
+                   help="ROS_AUTOMATIC_DISCOVERY_RANGE (default: this machine, docs/network.md)")
     p.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
                    help="one more parameter for a node, e.g. injector:faults.kind:=none")
     p.add_argument("--params-file", action="append", default=[], metavar="NODE:FILE",
