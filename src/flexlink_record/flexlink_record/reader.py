@@ -307,7 +307,10 @@ class BagReader:
         except yaml.YAMLError as e:
             self.warnings.append(f"unreadable {LOSSES_RECORD} record: {_first_line(e)}")
             return None
-        return data if isinstance(data, dict) else None
+        if not isinstance(data, dict):
+            self.warnings.append(f"unreadable {LOSSES_RECORD} record: not a map")
+            return None
+        return {str(t): v for t, v in data.items() if isinstance(v, dict)}
 
     def node_parameters(self) -> dict[str, dict[str, Any]]:
         """{fully qualified node name: {parameter: value}} as recorded."""
