@@ -102,9 +102,10 @@ def summarize(reader: BagReader) -> BagSummary:
         pub[m.topic].append(m.publish_time)
         log[m.topic].append(m.log_time)
     lo, hi = reader.log_time_range()
-    lost = reader.recorded_losses()  # before the warnings are copied: it may add one
+    lost = reader.recorded_losses()  # before the warnings are copied: these may add one
+    mode = time_mode(reader)
     s = BagSummary(str(reader.path), reader.file_size, reader.finalized, reader.message_count,
-                   (hi - lo) / 1e9, lo, time_mode(reader),
+                   (hi - lo) / 1e9, lo, mode,
                    warnings=list(reader.warnings), run=reader.run_metadata(), lost=lost)
     for name, info in sorted(reader.topics.items()):
         s.topics.append(_topic(name, info.type, np.asarray(pub[name], dtype=np.int64),
