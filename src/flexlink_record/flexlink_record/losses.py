@@ -44,6 +44,7 @@ class StampSequence:
     steps: Counter = field(default_factory=Counter)  # step (ns) -> how many times
     holes: list[tuple[int, int]] = field(default_factory=list)  # (last before, first after)
     hole_count: int = 0
+    _shortest: int = 0  # the smallest step so far (0: none yet)
 
     def observe(self, stamp_ns: int) -> int | None:
         """Take one stamp; returns the number of stamps skipped if it ends a visible hole
@@ -59,9 +60,11 @@ class StampSequence:
         if step < 0:
             self.out_of_order += 1
             return None
-        shortest = min(self.steps) if self.steps else step
+        shortest = self._shortest or step
         self.steps[step] += 1
         self.last_ns = stamp_ns
+        if step < shortest or not self._shortest:
+            self._shortest = step
         if step >= 2 * shortest:
             self.hole_count += 1
             if len(self.holes) < HOLES_KEPT:
