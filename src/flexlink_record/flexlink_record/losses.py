@@ -7,9 +7,10 @@ never reached the recorder, and a first stamp of k0 periods means k0 that were n
 recorded at the start. The period of a topic is its smallest step (every hole is a
 multiple of it); a topic whose steps are not all multiples of it is "irregular" and no
 loss is claimed for it. A repeated stamp (the lockstep plant re-sends an unanswered
-sample) is a duplicate, a smaller one out of order; neither is a loss. Messages lost
-after the last one received cannot be seen here (the report compares the run's end with
-the plant's duration).
+sample) is a duplicate, a smaller one out of order; neither is a loss (an out-of-order
+stamp that fills a hole already counted is not taken off it: one writer per topic
+delivers in order). Messages lost after the last one received cannot be seen here (the
+report compares the run's end with the plant's duration).
 """
 
 from __future__ import annotations
