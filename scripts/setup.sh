@@ -17,6 +17,19 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     -r requirements.txt -c constraints.txt
   echo "$want" > "$stamp"
 fi
+# the tests' Foxglove client (tests/foxglove_client): pinned npm packages, package-lock
+client=tests/foxglove_client
+if command -v npm >/dev/null 2>&1; then
+  want_js="$(cat "$client/package.json" "$client/package-lock.json" | sha256sum | cut -d' ' -f1)"
+  if [ ! -f "$client/node_modules/.flexlink-lock" ] || \
+     [ "$(cat "$client/node_modules/.flexlink-lock")" != "$want_js" ]; then
+    echo "[setup] installing the tests' Foxglove client (npm ci)"
+    (cd "$client" && npm ci --no-audit --no-fund --silent)
+    echo "$want_js" > "$client/node_modules/.flexlink-lock"
+  fi
+else
+  echo "[setup] npm not found: the Foxglove live-view tests will fail (install Node.js 20)" >&2
+fi
 echo "[setup] colcon build"
 # shellcheck disable=SC1091
 . .venv/bin/activate

@@ -26,6 +26,7 @@ setup(
             "recorder = flexlink_record.recorder_node:main",
             "replay = flexlink_record.replay_node:main",
             "report = flexlink_record.report:main",
+            "live = flexlink_record.live_node:main",
         ],
     },
 )

@@ -14,6 +14,7 @@ from pathlib import Path
 MODES = ("realtime", "lockstep")
 DEFAULT_DOMAIN_ID = 42  # scripts/env.sh's default too
 RECORDER = ("flexlink_record", "recorder")
+LIVE = ("flexlink_record", "live")  # the Foxglove live view
 
 
 @dataclass(frozen=True)

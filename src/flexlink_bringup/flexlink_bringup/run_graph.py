@@ -1,12 +1,13 @@
 """run_graph: the flexlink graph as separate processes, without `ros2 launch`.
 
     run_graph --mode lockstep --duration 10 --controller diftc
-    run_graph --mode realtime --duration 60 [--record run.mcap]
+    run_graph --mode realtime --duration 60 [--record run.mcap] [--live 8765]
 
 Starts the installed executables (injector, controller, plant; the recorder first with
---record) with the shipped parameter files from share/<package>/config/, in either time
-mode. With --duration S the plant ends by itself after S s of sample time (wall time in
-real time) and the runner then stops the others; with --duration 0 it runs until Ctrl-C.
+--record, then the Foxglove live view with --live) with the shipped parameter files from
+share/<package>/config/, in either time mode. With --duration S the plant ends by itself
+after S s of sample time (wall time in real time) and the runner then stops the others;
+with --duration 0 it runs until Ctrl-C.
 Stopping is SIGINT, then a bounded wait (SIGKILL after --stop-timeout). Each node's exit is
 reported; the runner exits 1 if any node failed (non-zero exit, killed, or ended early),
 2 for a bad option.
@@ -31,6 +32,7 @@ from typing import IO
 
 from .graph import (
     DEFAULT_DOMAIN_ID,
+    LIVE,
     MODES,
     NODES,
     PLANTS,
@@ -74,6 +76,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                    help="the three nodes in one process (flexlink_bringup composed)")
     p.add_argument("--record", metavar="PATH", help="record the run with flexlink_record's "
                    "recorder (--output PATH); started first, stopped last")
+    p.add_argument("--live", metavar="[HOST:]PORT", help="serve the run to Foxglove with "
+                   "flexlink_record's live node on ws://HOST:PORT (HOST default 127.0.0.1; "
+                   "PORT 0: any free port); started before the graph, stopped last")
+    p.add_argument("--live-wait", action="store_true", help="with --live: the plant starts "
+                   "once a Foxglove client has subscribed (lockstep: watch from sample 0); "
+                   "no run timeout then unless --timeout is given")
     p.add_argument("--log-dir", type=Path, help="also write each node's output to DIR/NODE.log")
     p.add_argument("--timeout", type=float, help="s of wall time before the run is called "
                    "failed (default: 60 + 20 x duration)")
@@ -91,9 +99,35 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     if a.plant == "driver" and a.mode == "lockstep":
         p.error("--plant driver runs in real time only: add --mode realtime (hardware does "
                 "not wait for the graph)")
+    if a.live_wait and not a.live:
+        p.error("--live-wait needs --live [HOST:]PORT")
+    if a.live:
+        try:
+            live_address(a.live)
+        except ValueError as e:
+            p.error(str(e))
     if a.plant == "driver" and a.composed:
         p.error("--plant driver cannot be --composed: the driver keeps a process of its own")
     return a
+
+
+def live_address(text: str) -> tuple[str, int]:
+    """(host, port) of --live [HOST:]PORT."""
+    host, sep, port = text.rpartition(":")
+    host = host.strip("[]") if sep else "127.0.0.1"
+    try:
+        n = int(port)
+    except ValueError:
+        n = -1
+    if not host or not 0 <= n <= 65535:
+        raise ValueError(f"--live takes [HOST:]PORT with PORT in 0..65535, got {text!r}")
+    return host, n
+
+
+def subscribers(a: argparse.Namespace) -> int:
+    """joint_states subscriptions the plant waits for: the controller, the recorder and
+    the live node when they run."""
+    return 1 + bool(a.record) + bool(getattr(a, "live", None))
 
 
 class Child:
@@ -196,7 +230,7 @@ def cli_params(spec: NodeSpec, items: Sequence[str]) -> list[str]:
 def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespace
               ) -> list[str]:
     params = node_params(spec, a.duration, a.samples_file, a.controller,
-                         2 if a.record else 1,  # with --record: the recorder too
+                         subscribers(a),  # with --record, --live: those too
                          a.plant)
     argv = [str(exe), *ros_args(spec, a.mode, params_file, params)]
     for assignment in cli_params(spec, a.param):
@@ -237,6 +271,14 @@ def plan(a: argparse.Namespace) -> list[tuple[str, list[str]]]:
                 "--record needs the recorder executable of package flexlink_record, which "
                 "is not installed (build it with scripts/setup.sh)"))
         out.append(("recorder", [str(exe), "--output", str(a.record)]))
+    if a.live:
+        exe = find_executable(*LIVE)
+        if exe is None:
+            raise SystemExit(_usage("--live needs the live executable of package "
+                                    "flexlink_record, which is not installed"))
+        host, port = live_address(a.live)
+        out.append(("live", [str(exe), "--host", host, "--port", str(port)]
+                    + (["--wait-for-client"] if a.live_wait else [])))
     if a.composed:
         return out + [("graph", composed_argv(a))]
     for spec in nodes(a.plant):
@@ -258,7 +300,7 @@ def composed_argv(a: argparse.Namespace) -> list[str]:
     if exe is None:
         raise SystemExit(_usage("flexlink_bringup composed is not installed"))
     argv = [str(exe), "--mode", a.mode, "--duration", str(a.duration),
-            "--min-subscribers", "2" if a.record else "1"]
+            "--min-subscribers", str(subscribers(a))]
     if a.controller:
         argv += ["--controller", a.controller]
     if a.samples_file:
@@ -306,7 +348,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if failed:
             raise _Abort
         plant = next(c for c in children if c.name in ("plant", "graph"))
-        end = time.monotonic() + timeout if a.duration > 0 else None
+        # --live-wait without --timeout: the run waits for its viewer as long as it takes
+        waits = a.live_wait and a.timeout is None
+        end = time.monotonic() + timeout if a.duration > 0 and not waits else None
         while not stop.is_set():
             if not plant.running():
                 reason = "the plant ended"
@@ -324,8 +368,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Abort:
         pass
     finally:
-        # the graph first, from the plant back; the recorder last
-        for c in sorted(children, key=lambda c: (c.name == "recorder", c is not plant)):
+        # the graph first, from the plant back; the recorder and the live view last
+        for c in sorted(children, key=lambda c: (c.name in ("recorder", "live"),
+                                                 c is not plant)):
             c.stop(a.stop_timeout)
     ok = not failed
     print(f"[run_graph] {reason}; exits:", flush=True)
