@@ -3,13 +3,15 @@
 // app uses (ros2msg: @foxglove/rosmsg + @foxglove/rosmsg2-serialization; protobuf:
 // protobufjs from the channel's FileDescriptorSet).
 //
-//   node client.mjs URL [--set NAME=VALUE]
+//   node client.mjs URL [--get NAME] [--set NAME=VALUE] [--for SECONDS]
 //
 // Prints one JSON object per line on stdout: {"op":"serverInfo",...}, {"op":"advertise",
 // "channels":[...]} (every channel, with its schema), then {"op":"message","topic",
 // "logTime","data","raw"} for each message (raw: base64 of the payload), {"op":"time"},
 // {"op":"parameterValues"}, {"op":"status"}. It subscribes to every channel advertised and
-// ends (exit 0) when the server closes the connection; exit 1 on an error.
+// ends (exit 0) when the server closes the connection, or after --for SECONDS; exit 1 on an
+// error. --get subscribes to a parameter's updates and asks for it; --set sets it (a value
+// that reads as a number is sent as a float64, anything else as a string).
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse as parseRosMsg } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -25,10 +27,20 @@ if (!url) {
   process.exit(2);
 }
 const sets = [];
+const gets = [];
+let seconds = 0;
 for (let i = 0; i < rest.length; i++) {
   if (rest[i] === "--set") {
-    const [name, value] = rest[++i].split("=");
-    sets.push({ name, value: Number(value), type: "float64" });
+    const [name, text] = rest[++i].split("=");
+    const n = Number(text);
+    sets.push(Number.isFinite(n) ? { name, value: n, type: "float64" } : { name, value: text });
+  } else if (rest[i] === "--get") {
+    gets.push(rest[++i]);
+  } else if (rest[i] === "--for") {
+    seconds = Number(rest[++i]);
+  } else {
+    console.error(`unknown argument ${rest[i]}`);
+    process.exit(2);
   }
 }
 
@@ -72,10 +84,12 @@ const bySubscription = new Map();
 
 client.on("serverInfo", (info) => {
   out({ op: "serverInfo", name: info.name, capabilities: info.capabilities });
-  if (sets.length) {
-    client.subscribeParameterUpdates(sets.map((s) => s.name));
-    client.setParameters(sets, "set");
+  const names = [...gets, ...sets.map((p) => p.name)];
+  if (names.length) {
+    client.subscribeParameterUpdates(names);
+    client.getParameters(names, "get");
   }
+  if (sets.length) client.setParameters(sets, "set");
 });
 client.on("advertise", (channels) => {
   out({ op: "advertise", channels });
@@ -103,3 +117,4 @@ client.on("error", (e) => {
   process.exitCode = 1;
 });
 client.on("close", () => process.exit(process.exitCode ?? 0));
+if (seconds > 0) setTimeout(() => client.close(), seconds * 1000);
