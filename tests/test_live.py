@@ -345,3 +345,75 @@ def test_xi_d_is_read_only_unless_allowed_and_the_controller_decides(tmp_path, d
     finally:
         assert live.stop() == 0, live.output()
         ctrl.stop()
+
+
+# -- the shipped layout ---------------------------------------------------------------------
+def _resolve(path: str, msg):
+    """A layout message path (/topic.field[i]...) on a decoded message: attributes of a
+    rosbags message, keys of the client's JSON."""
+    import re
+
+    value = msg
+    for name, index in re.findall(r"\.(\w+)(?:\[(-?\d+)\])?", path[path.index("."):]):
+        value = value[name] if isinstance(value, dict) else getattr(value, name)
+        if index:
+            value = list(value)[int(index)]
+    return float(value)
+
+
+def _tree_ids(node) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    return _tree_ids(node["first"]) + _tree_ids(node["second"])
+
+
+def test_the_shipped_layout_is_the_generated_one_and_fits_the_graph():
+    from flexlink_record import foxglove_layout as L
+
+    shipped = ROOT / "src" / "flexlink_record" / "layouts" / "flexlink.json"
+    assert shipped.read_text(encoding="utf-8") == L.text(), (
+        "layouts/flexlink.json is stale: python -m flexlink_record.foxglove_layout --out ...")
+    installed = ROOT / "ros2_ws" / "install" / "flexlink_record" / "share" / \
+        "flexlink_record" / "layouts" / "flexlink.json"
+    assert installed.read_text(encoding="utf-8") == L.text()
+    data = json.loads(shipped.read_text(encoding="utf-8"))
+    assert set(data) == {"configById", "globalVariables", "userNodes", "playbackConfig",
+                         "layout"}
+    assert sorted(_tree_ids(data["layout"])) == sorted(data["configById"])
+    assert {k.split("!")[0] for k in data["configById"]} == {"3D", "Plot", "StateTransitions"}
+    assert L.topics(data) <= set(ROS_TOPICS) | {LINK_SCENE_TOPIC}
+    for cfg in data["configById"].values():
+        assert cfg[L.TITLE_KEY]
+        for p in cfg.get("paths", []):
+            assert p["timestampMethod"] == "headerStamp" and p["enabled"] is not False
+
+
+def test_every_layout_path_reads_a_value_live_and_from_the_bag(watched_run):
+    from rosbags.highlevel import AnyReader
+
+    from flexlink_record import foxglove_layout as L
+
+    events, bag, _ = watched_run
+    data = L.layout()
+    paths = L.message_paths(data)
+    with AnyReader([bag]) as r:
+        last = {}
+        for c, _, raw in r.messages(r.connections):
+            last[(c.topic, None)] = r.deserialize(raw, c.msgtype)
+            m = last[(c.topic, None)]
+            if c.topic == L.CONTROLLER_STATE:
+                assert tuple(m.name) == L.DIFTC_STATE  # the places the layout reads
+        bag_msgs = {t: m for (t, _), m in last.items()}
+    live = {}
+    for e in events:
+        if e["op"] == "message":
+            live[e["topic"]] = e
+    for path in paths:
+        topic = path.split(".", 1)[0]
+        want = _resolve(path, bag_msgs[topic])
+        got = _resolve(path, live[topic]["data"])
+        assert math.isfinite(want), path
+        # the last message shown live is the bag's at its stamp (the last sample on a
+        # multiple of the display period is the bag's last one: 2 s, 2001 samples)
+        assert got == want, (path, got, want)
+    assert _resolve(L.state("xi_d"), bag_msgs[L.CONTROLLER_STATE]) == pytest.approx(math.pi / 4)
