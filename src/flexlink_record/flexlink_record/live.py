@@ -45,8 +45,10 @@ from foxglove.messages import (
     Vector3,
 )
 
-DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 8765
+from flexlink_common.timebase import split_ns
+
+from .live_params import DEFAULTS
+
 WORLD_FRAME = "world"
 HUB_FRAME = "hub"  # flexlink_common.topics.HUB_FRAME: the frame of link_shape's points
 LIVE_PREFIX = "/flexlink/live"
@@ -72,12 +74,12 @@ def is_loopback(host: str) -> bool:
 class LiveOptions:
     """The live node's options, checked (a bad one raises ValueError naming it)."""
 
-    host: str = DEFAULT_HOST
-    port: int = DEFAULT_PORT
-    display_rate: float = 100.0  # Hz for the loop topics; 0: every message
-    wait_for_client: bool = False
-    client_backlog: int = 10000  # messages buffered per client before the oldest is dropped
-    allow_set_parameters: bool = False
+    host: str = DEFAULTS["host"]
+    port: int = DEFAULTS["port"]
+    display_rate: float = DEFAULTS["display_rate"]  # Hz for the loop topics; 0: all
+    wait_for_client: bool = DEFAULTS["wait_for_client"]
+    client_backlog: int = DEFAULTS["client_backlog"]
+    allow_set_parameters: bool = DEFAULTS["allow_set_parameters"]
 
     def __post_init__(self) -> None:
         if not isinstance(self.host, str) or not self.host.strip():
@@ -140,7 +142,7 @@ class Decimator:
 
 # -- SDK messages ---------------------------------------------------------------------
 def timestamp(t_ns: int) -> Timestamp:
-    return Timestamp(int(t_ns) // 1_000_000_000, int(t_ns) % 1_000_000_000)
+    return Timestamp(*split_ns(int(t_ns)))
 
 
 def hub_rotation(xi: float) -> tuple[float, float, float, float]:

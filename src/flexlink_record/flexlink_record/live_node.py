@@ -54,20 +54,9 @@ from .live import (
     SubscriptionGate,
     address,
 )
+from .live_params import DEFAULTS, DESCRIPTIONS
 from .recorder import Recording, message_class, presubscribe_topics
 from .schema import full_type, message_definition
-
-DEFAULTS: dict[str, Any] = {
-    "host": "127.0.0.1",        # loopback: only this machine can connect
-    "port": 8765,               # Foxglove's default; 0: any free port
-    "display_rate": 100.0,      # Hz of the loop topics shown (by stamp); 0: every message
-    "wait_for_client": False,   # hold joint_states back until a client has subscribed
-    "client_backlog": 10000,    # messages buffered per client before the oldest is dropped
-    "allow_set_parameters": False,  # a client may set the controller's xi_d
-    "queue_depth": 5000,        # KEEP_LAST depth of every subscription (as the recorder's)
-    "batch_period": 0.02,       # s the taking thread lets messages gather after a take
-    "nice": 10,                 # niceness of the taking thread
-}
 
 CONTROLLER = "/flexlink/controller"
 XI_D = "xi_d"
@@ -130,7 +119,7 @@ class LiveNode(Node):
     def __init__(self, cli: argparse.Namespace) -> None:
         super().__init__("live", namespace="/flexlink",
                          automatically_declare_parameters_from_overrides=True)
-        p = read_parameters(self, DEFAULTS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         for key, value in (("host", cli.host), ("port", cli.port),
                            ("display_rate", cli.display_rate),
                            ("wait_for_client", cli.wait_for_client),
