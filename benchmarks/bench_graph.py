@@ -14,12 +14,17 @@ p99 latency < 500 µs, lockstep >= 2x real time.
 --priority N runs every node under SCHED_FIFO priority N (chrt; needs root or
 CAP_SYS_NICE) and the plant's tick thread too; --executor picks the nodes' executor;
 --composed runs the three nodes in one process (flexlink_bringup composed).
+--live adds the Foxglove live view (flexlink_record live, started first, counted among the
+plant's subscribers) with a Foxglove client on it (tests/foxglove_client, subscribed to
+every channel and decoding every message); its CPU and the client's are reported too.
+Run it with and without --live back to back to see what the view costs the loop.
 """
 
 import argparse
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -52,9 +57,11 @@ def start(name, domain, log_dir, mode, priority, **params):
     return proc
 
 
-def start_composed(domain, log_dir, mode, priority, duration, samples, executor):
+def start_composed(domain, log_dir, mode, priority, duration, samples, executor,
+                   subscribers=1):
     args = ["--mode", mode, "--duration", str(duration), "--samples-file", str(samples),
-            "--param", f"plant:realtime_priority:={priority}"]
+            "--param", f"plant:realtime_priority:={priority}", "--min-subscribers",
+            str(subscribers)]
     for name in ("plant", "controller", "injector"):
         args += ["--param", f"{name}:executor:={executor}"]
     proc = NodeProcess("flexlink_bringup", "composed", args, domain, log_dir, tag="plant")
@@ -63,13 +70,27 @@ def start_composed(domain, log_dir, mode, priority, duration, samples, executor)
     return proc
 
 
-def run_graph(mode, duration, log_dir, priority, executor, composed=False):
+def start_live(domain, log_dir):
+    """The live node, waiting for a client, and the client (tests/foxglove_client)."""
+    live = NodeProcess("flexlink_record", "live", ["--port", "0", "--wait-for-client"],
+                       domain, log_dir)
+    if not live.wait_for_output("[live] Foxglove:", 60):
+        raise RuntimeError("live node did not start:\n" + live.output())
+    url = live.output().split("[live] Foxglove:", 1)[1].splitlines()[0].rsplit("→", 1)[-1]
+    client = subprocess.Popen(["node", str(ROOT / "tests" / "foxglove_client" / "client.mjs"),
+                               url.strip(), "--summary"], stdout=subprocess.PIPE, text=True)
+    return live, client
+
+
+def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=False):
     samples = Path(log_dir) / f"{mode}.npz"
     common = {"executor": executor}
+    subs = 2 if live else 1
     with allocate_domain() as domain:
+        viewer = start_live(domain, log_dir) if live else None
         if composed:
             procs = {"plant": start_composed(domain, log_dir, mode, priority, duration,
-                                             samples, executor)}
+                                             samples, executor, subs)}
         else:
             procs = {
                 "injector": start("injector", domain, log_dir, mode, priority, **common),
@@ -77,25 +98,36 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False):
             }
             procs["plant"] = start("plant", domain, log_dir, mode, priority,
                                    duration=duration, samples_file=str(samples),
-                                   realtime_priority=priority, **common)
+                                   realtime_priority=priority, min_subscribers=subs, **common)
         try:
             plant = procs["plant"]
             if not plant.wait_for_output("graph matched", 120):
                 raise RuntimeError("graph did not start:\n" + plant.output())
             t0 = time.monotonic()
-            cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
+            pids = {k: p.proc.pid for k, p in procs.items()}
+            if viewer is not None:
+                pids.update(live=viewer[0].proc.pid, client=viewer[1].pid)
+            cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
             while plant.proc.poll() is None and "run complete" not in plant.output():
                 time.sleep(0.05)
             wall = time.monotonic() - t0
-            cpu = {k: cpu_seconds(p.proc.pid) - cpu0[k] for k, p in procs.items()
-                   if p.proc.poll() is None}
+            cpu = {k: cpu_seconds(pid) - cpu0[k] for k, pid in pids.items()
+                   if Path(f"/proc/{pid}").exists()}
             plant.proc.wait(60)
             for k in procs:
                 if k != "plant":
                     procs[k].stop()
+            if viewer is not None:
+                viewer[0].stop()
+                got = viewer[1].communicate(timeout=30)[0].strip().splitlines()
+                print(f"live view ({mode}): client got {got[-1] if got else 'nothing'}",
+                      flush=True)
         finally:
             for p in procs.values():
                 p.kill()
+            if viewer is not None:
+                viewer[0].kill()
+                viewer[1].kill()
     d = np.load(samples)
     cpu_pct = {k: round(100 * v / wall, 1) for k, v in cpu.items()}
     return d, json.loads(str(d["stats"])), cpu_pct
@@ -109,14 +141,16 @@ def main():
     ap.add_argument("--executor", choices=("events", "single"), default="events")
     ap.add_argument("--composed", action="store_true",
                     help="the three nodes in one process (CPU is then that process's)")
+    ap.add_argument("--live", action="store_true",
+                    help="with the Foxglove live view and a client watching every channel")
     a = ap.parse_args()
     out = {"duration_s": a.duration, "priority": a.priority, "executor": a.executor,
-           "composed": a.composed,
+           "composed": a.composed, "live": a.live,
            "load_avg_1min": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
         if a.duration > 0:
             d, stats, cpu = run_graph("realtime", a.duration, tmp, a.priority, a.executor,
-                                        a.composed)
+                                      a.composed, a.live)
             lat = d["latency_ns"] / 1e3
             late = d["tick_late_ns"] / 1e3
             out.update({
@@ -135,13 +169,14 @@ def main():
                   f"{out['latency_us_max']} µs, CPU % {cpu}", flush=True)
         if a.lockstep_duration > 0:
             d, stats, cpu = run_graph("lockstep", a.lockstep_duration, tmp, a.priority,
-                                      a.executor, a.composed)
+                                      a.executor, a.composed, a.live)
             sim = (len(d["t_ns"]) - 1) * 1e-3
             out["lockstep_sim_s_per_wall_s"] = round(sim / stats["wall_s"], 3)
             out["lockstep_us_per_sample"] = round(stats["wall_s"] / len(d["t_ns"]) * 1e6, 1)
             out["lockstep_cpu_pct"] = cpu
             print(f"lockstep: {sim:.3f} s in {stats['wall_s']:.3f} s wall: "
                   f"{out['lockstep_sim_s_per_wall_s']}x real time, CPU % {cpu}", flush=True)
+    out["load_avg_1min_end"] = os.getloadavg()[0]
     print(json.dumps(out))
 
 

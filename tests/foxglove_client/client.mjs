@@ -3,7 +3,7 @@
 // app uses (ros2msg: @foxglove/rosmsg + @foxglove/rosmsg2-serialization; protobuf:
 // protobufjs from the channel's FileDescriptorSet).
 //
-//   node client.mjs URL [--get NAME] [--set NAME=VALUE] [--for SECONDS]
+//   node client.mjs URL [--get NAME] [--set NAME=VALUE] [--for SECONDS] [--summary]
 //
 // Prints one JSON object per line on stdout: {"op":"serverInfo",...}, {"op":"advertise",
 // "channels":[...]} (every channel, with its schema), then {"op":"message","topic",
@@ -11,7 +11,8 @@
 // {"op":"parameterValues"}, {"op":"status"}. It subscribes to every channel advertised and
 // ends (exit 0) when the server closes the connection, or after --for SECONDS; exit 1 on an
 // error. --get subscribes to a parameter's updates and asks for it; --set sets it (a value
-// that reads as a number is sent as a float64, anything else as a string).
+// that reads as a number is sent as a float64, anything else as a string). --summary: decode
+// every message but print only {"op":"summary","counts":{topic: n}} at the end (benchmarks).
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse as parseRosMsg } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -29,6 +30,8 @@ if (!url) {
 const sets = [];
 const gets = [];
 let seconds = 0;
+let summary = false;
+const counts = {};
 for (let i = 0; i < rest.length; i++) {
   if (rest[i] === "--set") {
     const [name, text] = rest[++i].split("=");
@@ -36,6 +39,8 @@ for (let i = 0; i < rest.length; i++) {
     sets.push(Number.isFinite(n) ? { name, value: n, type: "float64" } : { name, value: text });
   } else if (rest[i] === "--get") {
     gets.push(rest[++i]);
+  } else if (rest[i] === "--summary") {
+    summary = true;
   } else if (rest[i] === "--for") {
     seconds = Number(rest[++i]);
   } else {
@@ -101,6 +106,11 @@ client.on("advertise", (channels) => {
 client.on("message", ({ subscriptionId, timestamp, data }) => {
   const sub = bySubscription.get(subscriptionId);
   const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+  if (summary) {
+    sub.decode(bytes);
+    counts[sub.topic] = (counts[sub.topic] ?? 0) + 1;
+    return;
+  }
   out({
     op: "message",
     topic: sub.topic,
@@ -109,12 +119,15 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
     raw: Buffer.from(bytes).toString("base64"),
   });
 });
-client.on("time", ({ timestamp }) => out({ op: "time", timestamp }));
+client.on("time", ({ timestamp }) => summary || out({ op: "time", timestamp }));
 client.on("parameterValues", (p) => out({ op: "parameterValues", ...p }));
 client.on("status", (s) => out({ op: "status", level: s.level, message: s.message }));
 client.on("error", (e) => {
   console.error(`client error: ${e?.message ?? e}`);
   process.exitCode = 1;
 });
-client.on("close", () => process.exit(process.exitCode ?? 0));
+client.on("close", () => {
+  if (summary) out({ op: "summary", counts });
+  process.exit(process.exitCode ?? 0);
+});
 if (seconds > 0) setTimeout(() => client.close(), seconds * 1000);

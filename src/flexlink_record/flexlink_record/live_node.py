@@ -12,8 +12,9 @@ loopback only unless --host names another interface. The loop topics are thinned
 It takes the messages as the recorder does (raw CDR on a thread of its own at nice 10,
 never in the executor), so the control loop pays one more subscriber and nothing else.
 With --wait-for-client it subscribes joint_states only once a client has subscribed
-(see live.SubscriptionGate): a lockstep plant that counts it among its subscribers
-(run_graph --live) then starts with the client watching.
+(see live.SubscriptionGate) and its other subscriptions have matched the publishers the
+graph shows: a lockstep plant that counts it among its subscribers (run_graph --live) then
+starts with the client watching, and its first messages on every topic reach the client.
 
 Parameters: with --allow-set-parameters a client may read and set the controller's xi_d
 (the reference hub angle) through the protocol's parameters; the bridge forwards the set to
@@ -61,6 +62,7 @@ from .schema import full_type, message_definition
 CONTROLLER = "/flexlink/controller"
 XI_D = "xi_d"
 FOXGLOVE_XI_D = f"{CONTROLLER}.{XI_D}"  # the parameter's name in Foxglove
+MATCH_WAIT = 5.0  # s the gate waits for the other subscriptions to match their publishers
 
 
 def _xi_d_parameter(value: float) -> Parameter:
@@ -173,6 +175,7 @@ class LiveNode(Node):
                 self.recording.subscribe(name, t, [])
         self.recording.start()
         self._gate_timer = None
+        self._client_at: float | None = None
         if self.opts.wait_for_client:
             self._gate_timer = steady_timer(self, 0.02, self._open_gate)
         self._param_timer = steady_timer(self, 0.5, self._poll_xi_d)
@@ -205,11 +208,25 @@ class LiveNode(Node):
     def _open_gate(self) -> None:
         if self._gate_timer is None or not self.gate.open(time.monotonic()):
             return
+        if not self._others_matched():
+            return
         self._gate_timer.cancel()
         self._gate_timer = None
         with self.recording.graph_lock:
             self.recording.subscribe(self.js_topic, self.topics[self.js_topic], [])
         self.get_logger().info("a client is watching: taking joint_states")
+
+    def _others_matched(self) -> bool:
+        """Every subscription matched with every publisher the graph shows for its topic
+        (at most MATCH_WAIT s after the client came): joint_states, taken last, is what a
+        plant waits for, so the others do not miss its first messages."""
+        if self._client_at is None:
+            self._client_at = time.monotonic()
+        if time.monotonic() - self._client_at > MATCH_WAIT:
+            return True
+        with self.recording.graph_lock:
+            return all(n >= self.count_publishers(topic)
+                       for topic, n in self.recording.matched().items())
 
     def status(self, text: str, level: Any) -> None:
         self.get_logger().warning(text)
