@@ -74,9 +74,10 @@ def start_live(domain, log_dir):
     """The live node, waiting for a client, and the client (tests/foxglove_client)."""
     live = NodeProcess("flexlink_record", "live", ["--port", "0", "--wait-for-client"],
                        domain, log_dir)
-    if not live.wait_for_output("[live] Foxglove:", 60):
+    if not live.wait_for_output("Foxglove: open connection", 60):
         raise RuntimeError("live node did not start:\n" + live.output())
-    url = live.output().split("[live] Foxglove:", 1)[1].splitlines()[0].rsplit("→", 1)[-1]
+    line = live.output().split("Foxglove: open connection", 1)[1].splitlines()[0]
+    url = line.rsplit("→", 1)[-1]
     client = subprocess.Popen(["node", str(ROOT / "tests" / "foxglove_client" / "client.mjs"),
                                url.strip(), "--summary"], stdout=subprocess.PIPE, text=True)
     return live, client

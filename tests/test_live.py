@@ -282,6 +282,34 @@ def test_the_live_node_says_what_it_took_and_sent(watched_run):
     assert taken == {t: len(msgs[t]) for t in ROS_TOPICS}
 
 
+# -- bad options --------------------------------------------------------------------------
+@pytest.mark.parametrize("args, name", [
+    (["--port", "70000"], "port"),
+    (["--display-rate", "-1"], "display_rate"),
+    (["--ros-args", "-p", "client_backlog:=0"], "client_backlog"),
+    (["--ros-args", "-p", "nice:=40"], "nice"),
+    (["--ros-args", "-p", "colour:=red"], "colour"),
+])
+def test_a_bad_option_stops_the_live_node_naming_it(domain, args, name):
+    p = subprocess.run([str(executable("flexlink_record", "live")), *args],
+                       capture_output=True, text=True, timeout=60, env=ros_env(domain))
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert name in p.stderr and "configuration error" in p.stderr, p.stderr
+
+
+def test_a_taken_port_stops_the_live_node_saying_so(tmp_path, domain):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        p = subprocess.run([str(executable("flexlink_record", "live")), "--port", str(port)],
+                           capture_output=True, text=True, timeout=60, env=ros_env(domain))
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"cannot serve on ws://127.0.0.1:{port}" in p.stderr, p.stderr
+
+
 # -- xi_d through the protocol's parameters -----------------------------------------------
 def _client(node: str, url: str, *args: str) -> list[dict]:
     """The client for 1.5 s (then it closes), its events."""
@@ -319,8 +347,8 @@ def test_xi_d_is_read_only_unless_allowed_and_the_controller_decides(tmp_path, d
     live = NodeProcess("flexlink_record", "live", ["--port", "0"] + (
         ["--allow-set-parameters"] if allow else []), domain, tmp_path)
     try:
-        assert live.wait_for_output("[live] Foxglove:"), live.output()
-        url = live.output().split("[live] Foxglove:", 1)[1].splitlines()[0]
+        assert live.wait_for_output("Foxglove: open connection"), live.output()
+        url = live.output().split("Foxglove: open connection", 1)[1].splitlines()[0]
         url = url.rsplit("→", 1)[-1].strip()
         assert ctrl.wait_for_output("controller, xi_d"), ctrl.output()
         # the bridge reads the controller's xi_d (pi/4, the shipped value)
@@ -380,7 +408,8 @@ def test_the_shipped_layout_is_the_generated_one_and_fits_the_graph():
     assert set(data) == {"configById", "globalVariables", "userNodes", "playbackConfig",
                          "layout"}
     assert sorted(_tree_ids(data["layout"])) == sorted(data["configById"])
-    assert {k.split("!")[0] for k in data["configById"]} == {"3D", "Plot", "StateTransitions"}
+    assert {k.split("!")[0] for k in data["configById"]} == {
+        "3D", "Plot", "StateTransitions", "Parameters"}
     assert L.topics(data) <= set(ROS_TOPICS) | {LINK_SCENE_TOPIC}
     for cfg in data["configById"].values():
         assert cfg[L.TITLE_KEY]

@@ -12,7 +12,8 @@ the time axis, plus the live node's two 3D channels where only live data has the
   command) and ϖ (what reached the link), and the fault state (active, φ) beside them;
 * DIFTC's adaptive states ω̂, ℵ̂ and σ̂_0..3;
 * the link in 3D: in the world frame, turned by ξ (live: the hub frame transform and the
-  link scene entity), and in the hub frame (live and bags: the link_shape marker).
+  link scene entity), and in the hub frame (live and bags: the link_shape marker);
+* the live node's parameters (ξ_d; settable when the node allows it).
 
 The file is Foxglove's layout export format (what "Import from file…" in the layout menu
 reads: configById + globalVariables + userNodes + playbackConfig + the panel tree), the
@@ -118,6 +119,8 @@ def layout() -> dict[str, Any]:
                    fl.StateTransitionsSeries(value=fault("phi"), label="φ (efficiency)",
                                              enabled=True, timestamp_method="headerStamp")],
             is_synced=True, show_legend=True), "fault state"),
+        "Parameters!flexlink_params": {TITLE_KEY: "parameters (live: ξ_d; settable with "
+                                                  "live --allow-set-parameters)"},
         "Plot!flexlink_adaptive": _plot("adaptive states (DIFTC)", "", [
             _series(state("omega_hat"), "ω̂"), _series(state("aleph_hat"), "ℵ̂")] + [
             _series(state(f"sigma_hat_{i}"), f"σ̂_{i}") for i in range(4)]),
@@ -125,8 +128,8 @@ def layout() -> dict[str, Any]:
     right = _column(["Plot!flexlink_xi", "Plot!flexlink_tip", "Plot!flexlink_torques",
                      "StateTransitions!flexlink_fault", "Plot!flexlink_adaptive"],
                     [24, 16, 24, 12, 24])
-    left = {"first": "3D!flexlink_world", "second": "3D!flexlink_hub",
-            "direction": "column", "splitPercentage": 50}
+    left = _column(["3D!flexlink_world", "3D!flexlink_hub", "Parameters!flexlink_params"],
+                   [42, 42, 16])
     return {"configById": panels, "globalVariables": {}, "userNodes": {},
             "playbackConfig": {"speed": 1}, "layout": {
                 "first": left, "second": right, "direction": "row", "splitPercentage": 40}}

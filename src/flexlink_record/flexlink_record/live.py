@@ -243,7 +243,6 @@ class LiveSink:
         self.derived = {HUB_TF_TOPIC: 0, LINK_SCENE_TOPIC: 0}
         self.errors: dict[str, str] = {}
         self._last_js: int | None = None
-        self.lock = threading.Lock()
 
     def advertise(self, topics: Iterable[tuple[str, str, str]],
                   period: Callable[[str], int] | None = None) -> None:

@@ -188,7 +188,7 @@ class LiveNode(Node):
             f"{'settable' if self.opts.allow_set_parameters else 'read-only'}"
             + ("; waiting for a client before taking joint_states"
                if self.opts.wait_for_client else ""))
-        print(f"[live] Foxglove: open connection → Foxglove WebSocket → {url}", flush=True)
+        print(f"Foxglove: open connection → Foxglove WebSocket → {url}", flush=True)
 
     # -- the taking thread's helpers ------------------------------------------------------
     def _decode(self, type_name: str, data: bytes) -> Any:
