@@ -351,6 +351,11 @@ class SubscriptionGate:
         with self._lock:
             self._subs.get(client, set()).discard(channel)
 
+    def watched(self) -> bool:
+        """Some client is subscribed to some channel."""
+        with self._lock:
+            return any(self._subs.values())
+
     def open(self, now: float) -> bool:
         with self._lock:
             if any(len(s) >= self.channels for s in self._subs.values()):

@@ -91,6 +91,14 @@ class _Listener:
     def on_unsubscribe(self, client: Any, channel: Any) -> None:
         self.node.gate.unsubscribed(client.id, channel.id)
 
+    def on_parameters_subscribe(self, param_names: list[str]) -> None:
+        if FOXGLOVE_XI_D in param_names:
+            self.node.xi_d_subscribed = True
+
+    def on_parameters_unsubscribe(self, param_names: list[str]) -> None:
+        if FOXGLOVE_XI_D in param_names:
+            self.node.xi_d_subscribed = False
+
     def on_get_parameters(self, client: Any, param_names: list[str],
                           request_id: str | None = None) -> list[Parameter]:
         if param_names and FOXGLOVE_XI_D not in param_names:
@@ -157,6 +165,7 @@ class LiveNode(Node):
         self._classes = {t: message_class(t) for t in set(self.topics.values())}
         self._param_lock = threading.Lock()
         self._xi_d: float | None = None
+        self.xi_d_subscribed = False
         self._get = self.create_client(GetParameters, f"{CONTROLLER}/get_parameters")
         self._set = self.create_client(SetParameters, f"{CONTROLLER}/set_parameters")
         caps = [Capability.Time, Capability.Parameters]
@@ -238,8 +247,10 @@ class LiveNode(Node):
             return self._xi_d
 
     def _poll_xi_d(self) -> None:
-        """Keep the controller's xi_d (read every 0.5 s; clients subscribed get changes)."""
-        if not self._get.service_is_ready():
+        """Keep the controller's xi_d (read every 0.5 s while a client is connected;
+        clients subscribed to it get its changes)."""
+        if not (self.xi_d_subscribed or self.gate.watched()) or not \
+                self._get.service_is_ready():
             return
         fut = self._get.call_async(GetParameters.Request(names=[XI_D]))
         fut.add_done_callback(self._got_xi_d)
