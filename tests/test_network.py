@@ -2,7 +2,8 @@
 
 * the environment rule (flexlink_common.network): the loopback profile and the discovery
   range it needs by default; a profile of one's own or FLEXLINK_NETWORK=1 opts out;
-* a lockstep graph with the recorder (run_graph --record), alive (the bag fills): every
+* a lockstep graph with the recorder and the Foxglove live view (run_graph --record
+  --live 0: its WebSocket on an ephemeral port), alive (the bag fills): every
   socket of every process of it, read from /proc/PID/fd and /proc/PID/net/{udp,tcp}[6],
   is bound to 127.0.0.1; counted, with a control run (FLEXLINK_NETWORK=1) that shows the
   probe does see a socket on another address.
@@ -96,14 +97,14 @@ def test_the_environment_rule():
     assert os.environ[PROFILE_VARS[0]] == str(ours)
 
 
-def _graph_sockets(tmp_path, domain: int, env: dict[str, str]) -> dict[str, list]:
+def _graph_sockets(tmp_path, domain: int, env: dict[str, str], *extra: str) -> dict[str, list]:
     """Start a lockstep graph with the recorder, wait until the bag fills, return the
     sockets of each of its processes (name: list), then stop it."""
     bag = tmp_path / "net.mcap"
     proc = subprocess.Popen(
         [str(executable("flexlink_bringup", "run_graph")), "--mode", "lockstep",
          "--duration", "60", "--record", str(bag), "--domain-id", str(domain), "--quiet",
-         "--log-dir", str(tmp_path / "logs")],
+         "--log-dir", str(tmp_path / "logs"), *extra],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         end = time.monotonic() + 90  # a bound on waiting, not an assertion on time
@@ -140,10 +141,10 @@ def _graph_sockets(tmp_path, domain: int, env: dict[str, str]) -> dict[str, list
 
 def test_no_flexlink_process_binds_an_outside_address(tmp_path):
     with allocate_domain() as domain:
-        got = _graph_sockets(tmp_path, domain, ros_env(domain))
-    nodes = {k: v for k, v in got.items() if k in {"plant", "controller", "injector",
-                                                   "recorder"}}
-    assert set(nodes) == {"plant", "controller", "injector", "recorder"}, got
+        got = _graph_sockets(tmp_path, domain, ros_env(domain), "--live", "0")
+    names = {"plant", "controller", "injector", "recorder", "live"}
+    nodes = {k: v for k, v in got.items() if k in names}
+    assert set(nodes) == names, got
     assert all(any(p.startswith("udp") for p, _, _ in s) for s in nodes.values()), nodes
     outside = {k: [s for s in v if s[1] not in LOOPBACK] for k, v in got.items()}
     assert sum(len(v) for v in outside.values()) == 0, outside

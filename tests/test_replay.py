@@ -95,8 +95,12 @@ def test_selection_remap_offset_duration_rate_clock(tmp_path, domain):
                     "joint_states:=/test/js", "--rate", "2", "--start-offset", "0.2",
                     "--duration", "0.5", "--clock", "50", "--wait-subscribers", "30")
         out, err = p.communicate(timeout=60)
-        # the publisher offered what the recorder saw (transient_local), reliably
-        time.sleep(0.3)
+        # the publisher offered what the recorder saw (transient_local), reliably; replay
+        # waits for the acknowledgements before it exits, the callbacks may still run
+        end = time.monotonic() + 10
+        while len(lis.got["/test/js"]) < 100 and time.monotonic() < end:
+            time.sleep(0.05)
+        time.sleep(0.2)  # nothing more may come
     finally:
         lis.close()
     assert p.returncode == 0, err

@@ -25,6 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -80,6 +81,7 @@ class PlayStats:
     loops: int = 0
     wall_s: float = 0.0
     answers: int = 0
+    unacked: list[str] = field(default_factory=list)  # topics not acknowledged at the end
 
 
 class Player:
@@ -202,9 +204,23 @@ class Player:
             stats.loops += 1
             if not self.o.loop:
                 break
+        stats.unacked = self._wait_acked()
         stats.wall_s = time.monotonic() - t_start
         stats.answers = self._answers
         return stats
+
+    def _wait_acked(self, timeout_s: float = 5.0) -> list[str]:
+        """Before the process ends: wait (``timeout_s`` at most, in all) until every reliable
+        subscriber has acknowledged what was published, so the last messages are not lost
+        with the process (``ros2 bag play --wait-for-all-acked``). Returns the topics that
+        were not acknowledged in time."""
+        end = time.monotonic() + timeout_s
+        late = []
+        for topic, pub in self.pubs.items():
+            left = max(0.0, end - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(topic)
+        return late
 
     def _play_once(self, msgs: list[RawMessage], stats: PlayStats) -> None:
         b0 = msgs[0].log_time if self.o.start_offset == 0 else \

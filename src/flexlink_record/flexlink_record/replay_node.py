@@ -144,6 +144,10 @@ def main(args: Sequence[str] | None = None) -> int:
               + (f", {stats.answers} answers" if player.o.pace else "")
               + (" (interrupted)" if player.stop.is_set() else ""),
               file=sys.stderr, flush=True)
+        if stats.unacked:
+            print(f"[replay] WARNING not acknowledged by every subscriber within 5 s: "
+                  f"{stats.unacked} (the last messages may not have arrived)",
+                  file=sys.stderr, flush=True)
     finally:
         executor.shutdown(timeout_sec=1.0)
         if spin.is_alive():
