@@ -20,6 +20,7 @@ import time
 
 import rclpy
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from ros_harness import NodeProcess, executable, ros_env
 from rosgraph_msgs.msg import Clock
@@ -219,7 +220,9 @@ def test_lost_messages_are_counted_from_the_stamps(tmp_path, domain):
         finally:
             os.kill(rec.proc.pid, signal.SIGCONT)
         src.publish(500, start=4000)
-        time.sleep(0.5)
+        # the tail cannot be told lost from the stamps: make sure the recorder has it
+        for key in ("js", "tc"):
+            assert src.pubs[key].wait_for_all_acked(Duration(seconds=30)), key
     finally:
         code = rec.stop(timeout=30)
         src.close()
