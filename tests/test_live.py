@@ -124,7 +124,7 @@ def _read_address(proc: subprocess.Popen, lines: list[str], timeout: float) -> s
         assert proc.stdout is not None
         for line in proc.stdout:
             lines.append(line)
-            if "[live] Foxglove:" in line and not found:
+            if "Foxglove: open connection" in line and not found:
                 found.append(line.rsplit("→", 1)[-1].strip())
                 ready.set()
         ready.set()
@@ -154,17 +154,27 @@ def _ts_ns(ts: dict) -> int:
     return int(ts["seconds"]) * 1_000_000_000 + int(ts["nanos"])
 
 
-@pytest.fixture(scope="module")
-def watched_run(tmp_path_factory):
-    """run_graph lockstep 2 s --record --live 0 --live-wait, with the node client on it."""
+@pytest.fixture(scope="module", params=["recorder", "node"])
+def watched_run(request, tmp_path_factory):
+    """run_graph lockstep 2 s --live 0 --live-wait, with the node client on it, and a bag of
+    the same run. "recorder": --record too, so the recorder serves the view from its own
+    subscriptions; "node": the live node on its own, beside a recorder started first."""
     node = _node()
-    tmp = tmp_path_factory.mktemp("live")
+    tmp = tmp_path_factory.mktemp(f"live_{request.param}")
     bag = tmp / "run.mcap"
     lines: list[str] = []
     with allocate_domain() as domain:
+        extra = ["--record", str(bag)]
+        recorder = None
+        if request.param == "node":
+            recorder = NodeProcess("flexlink_record", "recorder", ["--output", str(bag)],
+                                   domain, tmp)
+            assert recorder.wait_for_output("ready", 60), recorder.output()
+            # the plant waits for the controller, the recorder and the live node
+            extra = ["--param", "plant:min_subscribers:=3"]
         graph = subprocess.Popen(
             [str(executable("flexlink_bringup", "run_graph")), "--mode", "lockstep",
-             "--duration", "2", "--record", str(bag), "--live", "127.0.0.1:0", "--live-wait",
+             "--duration", "2", "--live", "127.0.0.1:0", "--live-wait", *extra,
              "--timeout", "200", "--domain-id", str(domain), "--log-dir", str(tmp / "logs")],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             env=ros_env(domain), start_new_session=True)
@@ -177,10 +187,14 @@ def watched_run(tmp_path_factory):
             if graph.poll() is None:
                 graph.kill()
                 graph.wait(5)
+            if recorder is not None:
+                assert recorder.stop() == 0, recorder.output()
     time.sleep(0.2)  # the reader thread's last lines
     out = "".join(lines)
     assert code == 0, out
     assert client.returncode == 0, client.stderr + out
+    host = "[recorder]" if request.param == "recorder" else "[live]"
+    assert any(host in x and "live view (" in x for x in out.splitlines()), out
     events = [json.loads(line) for line in client.stdout.splitlines()]
     return events, bag, out
 
@@ -277,6 +291,8 @@ def test_the_live_node_says_what_it_took_and_sent(watched_run):
     _, bag, out = watched_run
     _, msgs = _bag(bag)
     line = next(x for x in out.splitlines() if "live done:" in x)
+    # (hosted by the recorder, it takes what the bag gets by construction; on its own,
+    # through subscriptions of its own)
     taken = json.loads(line.split("taken ", 1)[1].split(", sent ", 1)[0].replace("'", '"'))
     # nothing lost on the way in: it took every message the recorder recorded
     assert taken == {t: len(msgs[t]) for t in ROS_TOPICS}

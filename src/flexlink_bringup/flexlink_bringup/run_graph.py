@@ -76,9 +76,10 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                    help="the three nodes in one process (flexlink_bringup composed)")
     p.add_argument("--record", metavar="PATH", help="record the run with flexlink_record's "
                    "recorder (--output PATH); started first, stopped last")
-    p.add_argument("--live", metavar="[HOST:]PORT", help="serve the run to Foxglove with "
-                   "flexlink_record's live node on ws://HOST:PORT (HOST default 127.0.0.1; "
-                   "PORT 0: any free port); started before the graph, stopped last")
+    p.add_argument("--live", metavar="[HOST:]PORT", help="serve the run to Foxglove on "
+                   "ws://HOST:PORT (HOST default 127.0.0.1; PORT 0: any free port): with "
+                   "--record the recorder serves it from its own subscriptions, else "
+                   "flexlink_record's live node; started before the graph, stopped last")
     p.add_argument("--live-wait", action="store_true", help="with --live: the plant starts "
                    "once a Foxglove client has subscribed (lockstep: watch from sample 0); "
                    "no run timeout then unless --timeout is given")
@@ -126,8 +127,8 @@ def live_address(text: str) -> tuple[str, int]:
 
 def subscribers(a: argparse.Namespace) -> int:
     """joint_states subscriptions the plant waits for: the controller, the recorder and
-    the live node when they run."""
-    return 1 + bool(a.record) + bool(getattr(a, "live", None))
+    the live node when they run (with --record the recorder serves the live view)."""
+    return 1 + bool(a.record) + bool(getattr(a, "live", None) and not a.record)
 
 
 class Child:
@@ -270,8 +271,13 @@ def plan(a: argparse.Namespace) -> list[tuple[str, list[str]]]:
             raise SystemExit(_usage(
                 "--record needs the recorder executable of package flexlink_record, which "
                 "is not installed (build it with scripts/setup.sh)"))
-        out.append(("recorder", [str(exe), "--output", str(a.record)]))
-    if a.live:
+        argv = [str(exe), "--output", str(a.record)]
+        if a.live:  # the view on the recorder's subscriptions: no extra one on the loop
+            host, port = live_address(a.live)
+            argv += ["--live-host", host, "--live-port", str(port)] + (
+                ["--live-wait"] if a.live_wait else [])
+        out.append(("recorder", argv))
+    elif a.live:
         exe = find_executable(*LIVE)
         if exe is None:
             raise SystemExit(_usage("--live needs the live executable of package "

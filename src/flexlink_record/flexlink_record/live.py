@@ -260,6 +260,10 @@ class LiveSink:
     def channels(self) -> list[str]:
         return [f.topic for f in self._forwards] + list(self.derived)
 
+    def served(self) -> set[str]:
+        """The graph's topics forwarded (advertised up front)."""
+        return set(self._by_topic)
+
     # -- BagWriter's interface (the recording thread) -----------------------------------
     def add_topic(self, name: str, type_name: str, offered_qos_profiles: Any = None,
                   type_hash: str = "", definition: str | None = None) -> int:
@@ -327,6 +331,50 @@ class LiveSink:
 
     def taken(self) -> dict[str, int]:
         return {f.topic: f.taken for f in self._forwards}
+
+
+class TeeWriter:
+    """A bag writer that also feeds a :class:`LiveSink` (the recorder hosting the view):
+    each message goes to the bag first; what the view cannot take is counted and said,
+    never raised, so the view never costs the bag a message. Everything else is the bag's."""
+
+    def __init__(self, bag: Any, sink: LiveSink) -> None:
+        self.bag = bag
+        self.sink = sink
+        self._live: dict[int, int] = {}  # bag channel → sink channel (served topics only)
+        self.failed = 0
+        self.first_failure = ""
+
+    @property
+    def options(self) -> Any:
+        return self.bag.options
+
+    def add_topic(self, name: str, type_name: str, offered_qos_profiles: Any = None,
+                  type_hash: str = "", definition: str | None = None) -> int:
+        channel = self.bag.add_topic(name, type_name, offered_qos_profiles, type_hash,
+                                     definition=definition)
+        if name in self.sink.served():
+            self._live[channel] = self.sink.add_topic(name, type_name)
+        return channel
+
+    def write(self, channel_id: int, log_time: int, publish_time: int, data: bytes,
+              sequence: int = 0) -> None:
+        self.bag.write(channel_id, log_time, publish_time, data, sequence)
+        live = self._live.get(channel_id)
+        if live is None:
+            return
+        try:
+            self.sink.write(live, log_time, publish_time, data, sequence)
+        except Exception as e:  # the view's failure is never the bag's
+            self.failed += 1
+            if not self.first_failure:
+                self.first_failure = f"{type(e).__name__}: {e}"
+
+    def tick(self) -> None:
+        self.bag.tick()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.bag, name)
 
 
 class SubscriptionGate:

@@ -60,6 +60,11 @@ def parse_cli(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE",
                    help="extra run metadata stored in the bag")
     p.add_argument("--overwrite", action="store_true", default=None)
+    p.add_argument("--live-port", type=int, help="also serve the run to Foxglove on this port "
+                   "(flexlink_record.live_view, on these subscriptions; 0: any free port)")
+    p.add_argument("--live-host", default="127.0.0.1", help="with --live-port: the address")
+    p.add_argument("--live-wait", action="store_true", help="with --live-port: take "
+                   "joint_states once a Foxglove client has subscribed")
     return p.parse_args(list(argv))
 
 
@@ -105,6 +110,7 @@ class RecorderNode(Node):
             if not sep or not key:
                 raise ConfigError(f"--meta takes KEY=VALUE, got {kv!r}")
             extra[key] = value
+        self.view = _live_view(self, cli)  # before the bag: a taken port leaves no file
         try:
             self.writer = BagWriter(cfg["output"], options, overwrite=bool(cfg["overwrite"]))
         except FileExistsError as e:
@@ -119,12 +125,13 @@ class RecorderNode(Node):
                          "topic_filter": ("all" if self.filter.records_all else
                                           f"topics={sorted(names)} regex={cfg['regex']!r}")}
         self.run_meta.update(extra)
-        self.recording = Recording(self, self.writer, cfg["queue_depth"], self._warn,
+        self.recording = Recording(self, self.view.tee(self.writer) if self.view else
+                                   self.writer, cfg["queue_depth"], self._warn,
                                    float(cfg["batch_period"]), cfg["nice"])
         self.record_metadata(RUN_METADATA, self.run_meta)
         if cfg["presubscribe"]:
             for topic, type_name in presubscribe_topics(self.get_namespace()).items():
-                if self.filter.matches(topic):
+                if self.filter.matches(topic) and topic not in self._held():
                     self.recording.subscribe(topic, type_name, [])
         self.params = ParameterCollector(self, self.record_metadata, self._warn)
         self._matched: dict[str, int] = {}
@@ -133,6 +140,9 @@ class RecorderNode(Node):
         self.get_logger().info(
             f"recording to {self.writer.file_path} ({len(self.recording.subscribed())} topics "
             "subscribed; ready)")
+
+    def _held(self) -> set[str]:
+        return self.view.held() if self.view is not None else set()
 
     @staticmethod
     def _merge(p: dict[str, Any], cli: argparse.Namespace) -> dict[str, Any]:
@@ -158,7 +168,7 @@ class RecorderNode(Node):
 
     def look_at_graph(self) -> None:
         with self.recording.graph_lock:
-            new = discover(self, self.filter, self.recording.subscribed())
+            new = discover(self, self.filter, self.recording.subscribed() | self._held())
             for topic, type_name, offers in new:
                 try:
                     self.recording.subscribe(topic, type_name, offers)
@@ -174,6 +184,8 @@ class RecorderNode(Node):
         """Take what is left, close the bag; returns the process exit code."""
         self.destroy_timer(self.timer)
         self.recording.stop()
+        if self.view is not None:
+            self.view.stop()
         custom = {"flexlink_version": self.run_meta["flexlink_version"],
                   "scenario": self.scenario, "controller": self.params.controller or ""}
         meta = self.writer.close(custom)
@@ -186,6 +198,23 @@ class RecorderNode(Node):
             self.get_logger().error(f"recording thread failed: {self.recording.error!r}")
             return 1
         return 0
+
+
+def _live_view(node: Node, cli: argparse.Namespace) -> Any:
+    """The Foxglove live view on the recorder's own subscriptions (--live-port), or None."""
+    if cli.live_port is None:
+        return None
+    from .live import LiveOptions
+    from .live_view import LiveView
+
+    try:
+        opts = LiveOptions(host=cli.live_host, port=cli.live_port,
+                           wait_for_client=bool(cli.live_wait))
+    except ValueError as e:
+        raise ConfigError(f"--live-*: {e}") from e
+    view = LiveView(node, opts, lambda: node.recording)
+    view.announce("on the recorder's subscriptions")
+    return view
 
 
 def main(args: Sequence[str] | None = None) -> int:
