@@ -17,7 +17,8 @@ CAP_SYS_NICE) and the plant's tick thread too; --executor picks the nodes' execu
 --live adds the Foxglove live view (flexlink_record live, started first, counted among the
 plant's subscribers) with a Foxglove client on it (tests/foxglove_client, subscribed to
 every channel and decoding every message); its CPU and the client's are reported too.
-Run it with and without --live back to back to see what the view costs the loop.
+--record adds the recorder; with --live too, the recorder serves the view from its own
+subscriptions. Run with and without --live back to back to see what the view costs.
 """
 
 import argparse
@@ -70,12 +71,18 @@ def start_composed(domain, log_dir, mode, priority, duration, samples, executor,
     return proc
 
 
-def start_live(domain, log_dir):
-    """The live node, waiting for a client, and the client (tests/foxglove_client)."""
-    live = NodeProcess("flexlink_record", "live", ["--port", "0", "--wait-for-client"],
-                       domain, log_dir)
+def start_live(domain, log_dir, record=False):
+    """The live view waiting for a client, and the client (tests/foxglove_client): the live
+    node, or with record the recorder serving it (both with a bag)."""
+    if record:
+        live = NodeProcess("flexlink_record", "recorder",
+                           ["--output", str(Path(log_dir) / f"run{time.monotonic_ns()}.mcap"),
+                            "--live-port", "0", "--live-wait"], domain, log_dir)
+    else:
+        live = NodeProcess("flexlink_record", "live", ["--port", "0", "--wait-for-client"],
+                           domain, log_dir)
     if not live.wait_for_output("Foxglove: open connection", 60):
-        raise RuntimeError("live node did not start:\n" + live.output())
+        raise RuntimeError("live view did not start:\n" + live.output())
     line = live.output().split("Foxglove: open connection", 1)[1].splitlines()[0]
     url = line.rsplit("→", 1)[-1]
     client = subprocess.Popen(["node", str(ROOT / "tests" / "foxglove_client" / "client.mjs"),
@@ -83,12 +90,20 @@ def start_live(domain, log_dir):
     return live, client
 
 
-def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=False):
+def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=False,
+              record=False):
     samples = Path(log_dir) / f"{mode}.npz"
     common = {"executor": executor}
-    subs = 2 if live else 1
+    subs = 1 + bool(live or record)
     with allocate_domain() as domain:
-        viewer = start_live(domain, log_dir) if live else None
+        viewer = start_live(domain, log_dir, record) if live else None
+        recorder = None
+        if record and not live:
+            recorder = NodeProcess("flexlink_record", "recorder", [
+                "--output", str(Path(log_dir) / f"run{time.monotonic_ns()}.mcap")],
+                domain, log_dir)
+            if not recorder.wait_for_output("ready", 60):
+                raise RuntimeError("recorder did not start:\n" + recorder.output())
         if composed:
             procs = {"plant": start_composed(domain, log_dir, mode, priority, duration,
                                              samples, executor, subs)}
@@ -107,7 +122,10 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=
             t0 = time.monotonic()
             pids = {k: p.proc.pid for k, p in procs.items()}
             if viewer is not None:
-                pids.update(live=viewer[0].proc.pid, client=viewer[1].pid)
+                pids.update({"recorder+live" if record else "live": viewer[0].proc.pid,
+                             "client": viewer[1].pid})
+            if recorder is not None:
+                pids["recorder"] = recorder.proc.pid
             cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
             while plant.proc.poll() is None and "run complete" not in plant.output():
                 time.sleep(0.05)
@@ -118,6 +136,8 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=
             for k in procs:
                 if k != "plant":
                     procs[k].stop()
+            if recorder is not None:
+                recorder.stop()
             if viewer is not None:
                 viewer[0].stop()
                 got = viewer[1].communicate(timeout=30)[0].strip().splitlines()
@@ -129,6 +149,8 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=
             if viewer is not None:
                 viewer[0].kill()
                 viewer[1].kill()
+            if recorder is not None:
+                recorder.kill()
     d = np.load(samples)
     cpu_pct = {k: round(100 * v / wall, 1) for k, v in cpu.items()}
     return d, json.loads(str(d["stats"])), cpu_pct
@@ -144,14 +166,16 @@ def main():
                     help="the three nodes in one process (CPU is then that process's)")
     ap.add_argument("--live", action="store_true",
                     help="with the Foxglove live view and a client watching every channel")
+    ap.add_argument("--record", action="store_true",
+                    help="with the recorder (and with --live, the recorder serves the view)")
     a = ap.parse_args()
     out = {"duration_s": a.duration, "priority": a.priority, "executor": a.executor,
-           "composed": a.composed, "live": a.live,
+           "composed": a.composed, "live": a.live, "record": a.record,
            "load_avg_1min": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory(prefix="bench_graph_") as tmp:
         if a.duration > 0:
             d, stats, cpu = run_graph("realtime", a.duration, tmp, a.priority, a.executor,
-                                      a.composed, a.live)
+                                      a.composed, a.live, a.record)
             lat = d["latency_ns"] / 1e3
             late = d["tick_late_ns"] / 1e3
             out.update({
@@ -170,7 +194,7 @@ def main():
                   f"{out['latency_us_max']} µs, CPU % {cpu}", flush=True)
         if a.lockstep_duration > 0:
             d, stats, cpu = run_graph("lockstep", a.lockstep_duration, tmp, a.priority,
-                                      a.executor, a.composed, a.live)
+                                      a.executor, a.composed, a.live, a.record)
             sim = (len(d["t_ns"]) - 1) * 1e-3
             out["lockstep_sim_s_per_wall_s"] = round(sim / stats["wall_s"], 3)
             out["lockstep_us_per_sample"] = round(stats["wall_s"] / len(d["t_ns"]) * 1e6, 1)

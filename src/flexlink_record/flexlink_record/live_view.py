@@ -36,6 +36,7 @@ CONTROLLER = "/flexlink/controller"
 XI_D = "xi_d"
 FOXGLOVE_XI_D = f"{CONTROLLER}.{XI_D}"  # the parameter's name in Foxglove
 MATCH_WAIT = 5.0  # s the gate waits for the other subscriptions to match their publishers
+STOP_GRACE = 0.5  # s the server keeps sending after the host's last message
 
 
 def _xi_d_parameter(value: float) -> Parameter:
@@ -255,7 +256,10 @@ class LiveView:
 
     # -- end ------------------------------------------------------------------------------
     def stop(self) -> None:
-        """Stop serving (after the host has taken its last messages) and say what was sent."""
+        """Stop serving (after the host has taken its last messages) and say what was sent.
+        The last messages (a recording thread writes what waited for its topic's QoS at its
+        stop) get STOP_GRACE s to reach the clients first."""
+        time.sleep(STOP_GRACE)
         self.server.stop()
         errors = f"; not drawn: {self.sink.errors}" if self.sink.errors else ""
         self.node.get_logger().info(f"live done: taken {self.sink.taken()}, sent "
