@@ -106,6 +106,51 @@ def test_gate_opens_for_a_client_on_every_channel_or_after_its_burst():
     assert not g.open(9.0)
 
 
+def test_the_tee_writes_the_bag_first_and_never_fails_it_for_the_view():
+    import foxglove
+
+    from flexlink_record.live import LiveSink, TeeWriter
+
+    class Bag:
+        options = object()
+
+        def __init__(self):
+            self.topics, self.written, self.ticks = [], [], 0
+
+        def add_topic(self, name, type_name, offers=None, type_hash="", definition=None):
+            self.topics.append(name)
+            return len(self.topics) - 1
+
+        def write(self, channel, log_time, pub, data, seq=0):
+            self.written.append((channel, pub))
+
+        def tick(self):
+            self.ticks += 1
+
+        def close(self):
+            return "closed"
+
+    def broken(type_name, data):
+        raise ValueError("not CDR")
+
+    sink = LiveSink(foxglove.Context(), 10_000_000, broken, "/a", "/shape")
+    sink.advertise([("/a", "sensor_msgs/msg/JointState", "Header header\n")])
+    bag = Bag()
+    tee = TeeWriter(bag, sink)
+    a = tee.add_topic("/a", "sensor_msgs/msg/JointState")
+    b = tee.add_topic("/rosout", "rcl_interfaces/msg/Log")  # recorded, not served
+    for k in range(25):
+        tee.write(a, 0, k * 1_000_000, b"\x00\x01\x00\x00")
+    tee.write(b, 0, 0, b"")
+    tee.tick()
+    assert bag.written == [(a, k * 1_000_000) for k in range(25)] + [(b, 0)]
+    assert bag.ticks == 1 and tee.options is bag.options and tee.close() == "closed"
+    # the view took what the bag got, showed 1 in 10, and could not draw them (said, not
+    # raised)
+    assert sink.taken() == {"/a": 25} and sink.counts()["/a"] == 3
+    assert "not CDR" in sink.errors["/a"] and tee.failed == 0
+
+
 # -- a lockstep run, watched ----------------------------------------------------------
 def _node() -> str:
     node = shutil.which("node")

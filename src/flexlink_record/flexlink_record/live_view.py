@@ -95,11 +95,12 @@ class LiveView:
     """The server and its channels on ``node``; ``recording`` gives the host's Recording
     (the gate subscribes joint_states through it)."""
 
-    def __init__(self, node: Node, opts: LiveOptions,
-                 recording: Callable[[], Recording]) -> None:
+    def __init__(self, node: Node, opts: LiveOptions, recording: Callable[[], Recording],
+                 may_take: Callable[[str], bool] = lambda topic: True) -> None:
         self.node = node
         self.opts = opts
         self._recording = recording
+        self._may_take = may_take  # the host's topic filter (a recorder's selection)
         ns = node.get_namespace()
         self.topics = served_topics(ns)
         self.js_topic = f"{ns.rstrip('/')}/{T.JOINT_STATES}"
@@ -127,8 +128,8 @@ class LiveView:
                               f"{e}") from e
         self._gate_timer = None
         self._client_at: float | None = None
-        self._holding = opts.wait_for_client
-        if opts.wait_for_client:
+        self._holding = opts.wait_for_client and may_take(self.js_topic)
+        if self._holding:
             self._gate_timer = steady_timer(node, 0.02, self._open_gate)
         self._param_timer = steady_timer(node, 0.5, self._poll_xi_d)
         self.url = address(opts.host, self.server.port)

@@ -200,7 +200,7 @@ class RecorderNode(Node):
         return 0
 
 
-def _live_view(node: Node, cli: argparse.Namespace) -> Any:
+def _live_view(node: RecorderNode, cli: argparse.Namespace) -> Any:
     """The Foxglove live view on the recorder's own subscriptions (--live-port), or None."""
     if cli.live_port is None:
         return None
@@ -212,7 +212,7 @@ def _live_view(node: Node, cli: argparse.Namespace) -> Any:
                            wait_for_client=bool(cli.live_wait))
     except ValueError as e:
         raise ConfigError(f"--live-*: {e}") from e
-    view = LiveView(node, opts, lambda: node.recording)
+    view = LiveView(node, opts, lambda: node.recording, node.filter.matches)
     view.announce("on the recorder's subscriptions")
     return view
 
