@@ -148,7 +148,7 @@ def test_the_tee_writes_the_bag_first_and_never_fails_it_for_the_view():
     # the view took what the bag got, showed 1 in 10, and could not draw them (said, not
     # raised)
     assert sink.taken() == {"/a": 25} and sink.counts()["/a"] == 3
-    assert "not CDR" in sink.errors["/a"] and tee.failed == 0
+    assert "not CDR" in sink.errors["/a"] and tee.view_failures == 0
 
 
 # -- a lockstep run, watched ----------------------------------------------------------

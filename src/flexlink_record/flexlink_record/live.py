@@ -342,8 +342,8 @@ class TeeWriter:
         self.bag = bag
         self.sink = sink
         self._live: dict[int, int] = {}  # bag channel → sink channel (served topics only)
-        self.failed = 0
-        self.first_failure = ""
+        self.view_failures = 0
+        self.first_view_failure = ""
 
     @property
     def options(self) -> Any:
@@ -366,9 +366,9 @@ class TeeWriter:
         try:
             self.sink.write(live, log_time, publish_time, data, sequence)
         except Exception as e:  # the view's failure is never the bag's
-            self.failed += 1
-            if not self.first_failure:
-                self.first_failure = f"{type(e).__name__}: {e}"
+            self.view_failures += 1
+            if not self.first_view_failure:
+                self.first_view_failure = f"{type(e).__name__}: {e}"
 
     def tick(self) -> None:
         self.bag.tick()

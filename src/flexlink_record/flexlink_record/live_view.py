@@ -152,7 +152,8 @@ class LiveView:
 
     def tee(self, writer: Any) -> TeeWriter:
         """The host's bag writer, also feeding the view."""
-        return TeeWriter(writer, self.sink)
+        self._tee = TeeWriter(writer, self.sink)
+        return self._tee
 
     @property
     def recording(self) -> Recording:
@@ -263,5 +264,9 @@ class LiveView:
         time.sleep(STOP_GRACE)
         self.server.stop()
         errors = f"; not drawn: {self.sink.errors}" if self.sink.errors else ""
+        tee = getattr(self, "_tee", None)
+        if tee is not None and tee.view_failures:
+            errors += (f"; {tee.view_failures} messages the view could not take (the bag has "
+                       f"them), the first: {tee.first_view_failure}")
         self.node.get_logger().info(f"live done: taken {self.sink.taken()}, sent "
                                     f"{self.sink.counts()}{errors}")
