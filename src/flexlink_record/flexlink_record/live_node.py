@@ -97,7 +97,7 @@ class LiveNode(Node):
         self.get_logger().warning(text)
 
     def finish(self) -> None:
-        self.recording.stop(grace=0.1, limit=1.0)
+        self.recording.stop()  # as the recorder: what is in flight arrives too
         self.view.stop()
         if self.recording.error is not None:
             self.get_logger().error(f"taking thread failed: {self.recording.error!r}")
