@@ -142,10 +142,12 @@ def _graph_sockets(tmp_path, domain: int, env: dict[str, str], *extra: str) -> d
 def test_no_flexlink_process_binds_an_outside_address(tmp_path):
     with allocate_domain() as domain:
         got = _graph_sockets(tmp_path, domain, ros_env(domain), "--live", "0")
-    names = {"plant", "controller", "injector", "recorder", "live"}
+    # with --record the recorder hosts the live view (its WebSocket server, TCP)
+    names = {"plant", "controller", "injector", "recorder"}
     nodes = {k: v for k, v in got.items() if k in names}
     assert set(nodes) == names, got
     assert all(any(p.startswith("udp") for p, _, _ in s) for s in nodes.values()), nodes
+    assert any(p.startswith("tcp") for p, _, _ in nodes["recorder"]), nodes["recorder"]
     outside = {k: [s for s in v if s[1] not in LOOPBACK] for k, v in got.items()}
     assert sum(len(v) for v in outside.values()) == 0, outside
 

@@ -22,10 +22,12 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -114,10 +116,34 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
             try:
                 if on_shutdown is not None:
                     on_shutdown(node)
+                delivered(node)
             finally:
                 node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+FLUSH_S = 2.0  # s a node that ends gives its subscribers to acknowledge what it published
+
+
+def delivered(node: Node, timeout_s: float = FLUSH_S) -> bool:
+    """Wait (bounded) until every reliable subscriber acknowledged what ``node`` published.
+
+    A publisher that is destroyed takes its unacknowledged messages with it: without this, a
+    plant that ends right after its last sample loses that sample for a slower reader (a
+    recorder, the live view) even though the loop itself got it.
+    """
+    if not node.context.ok():
+        return False
+    end = time.monotonic() + timeout_s
+    ok = True
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        try:
+            ok = pub.wait_for_all_acked(Duration(nanoseconds=max(0, int(left * 1e9)))) and ok
+        except Exception:  # a publisher already gone with the context: nothing to wait for
+            ok = False
+    return ok
 
 
 def steady_timer(node: Node, period_s: float, callback: Callable[[], None]) -> Timer:
