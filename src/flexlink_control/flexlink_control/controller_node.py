@@ -18,12 +18,15 @@ controller_state. A repeated stamp
 (the lockstep plant re-sent a sample) gets the same answer again without a second update;
 a stamp that goes back (the plant restarted) resets the law. When samples stop arriving
 for ``sample_timeout`` s it says so once, and again once when they resume.
+The per-sample work is flexlink_control.step's (no rclpy), which the in-process loop
+(flexlink_bringup.loop) calls too.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -38,10 +41,10 @@ from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
-from flexlink_control.base import Sample
 from flexlink_control.factory import make_controller
 from flexlink_control.gains import DEFAULT_GAINS_FILE, load_gains, validate_gains
-from flexlink_sim.timebase import period_to_ns, seconds
+from flexlink_control.step import Command, ControlStep, check_xi_d
+from flexlink_sim.timebase import period_to_ns
 
 DEFAULTS: dict[str, Any] = {
     "controller": "diftc",
@@ -86,15 +89,18 @@ class ControllerNode(Node):
             period = float(p["sample_period"])
             self.period_ns = period_to_ns(period, "sample_period")
             self.law = make_controller(name, gains, sample_period=period, xi_d=p["xi_d"])
+            self.step = ControlStep(self.law, self.period_ns)
             timeout_ns = period_to_ns(float(p["sample_timeout"]), "sample_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
-        self.counts = {"unusable": 0, "repeat": 0, "restart": 0}
+        self.counts = self.step.counts  # unusable, and the relay's repeat and restart
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
-            self, tp.JOINT_STATES, timeout_ns, self.counts, self.law.reset,
+            self, tp.JOINT_STATES, timeout_ns, self.counts, self.step.reset,
             "the controller starts again from its initial state",
             lambda answer: self._publish(*answer))
-        self._said_period = False
+        # how a parameter change is applied: at once here (the executor thread is the one
+        # that runs the law); the in-process loop applies it between two ticks instead
+        self.apply_change: Callable[[Callable[[], None]], None] = lambda change: change()
 
         self.pub_cmd = self.create_publisher(JointState, tp.TORQUE_COMMAND, CONTROL_QOS)
         self.pub_state = self.create_publisher(JointState, tp.CONTROLLER_STATE, CONTROL_QOS)
@@ -120,57 +126,58 @@ class ControllerNode(Node):
         last_ns = self.input.last_ns
         if not self.input.admit(t_ns):
             return
-        if last_ns is not None and t_ns > last_ns and not self._said_period \
-                and t_ns - last_ns != self.period_ns:
-            self._said_period = True
-            self.get_logger().warning(
-                f"samples {t_ns - last_ns} ns apart, sample_period is "
-                f"{self.period_ns} ns: the adaptive laws step by sample_period (said once)")
-        answer = self._answer(t_ns, msg)
+        note = self.step.period_note(t_ns, last_ns)
+        if note:
+            self.get_logger().warning(note)
+        try:
+            s = tp.sensor_sample(msg)
+        except tp.MessageLayoutError as e:
+            cmd = self.step.refuse(t_ns, str(e))
+        else:
+            cmd = self.step.command(t_ns, s.xi, s.xi_dot, s.c_l, self.wants_state())
+        answer = self.answer_msgs(cmd)
         self.input.answered(t_ns, answer)
         self._publish(*answer)
 
-    def _answer(self, t_ns: int, msg: JointState) -> tuple[JointState, JointState | None]:
-        try:
-            s = tp.sensor_sample(msg)
-            out = self.law.update(Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l))
-        except ValueError as e:  # MessageLayoutError, or the law refusing a non-finite value
-            self.counts["unusable"] += 1
-            if worth_saying(self.counts["unusable"]):
+    def wants_state(self) -> bool:
+        """controller_state only if anyone reads it (saves ~40 µs a sample in a bare loop)."""
+        return self.pub_state.get_subscription_count() > 0
+
+    def answer_msgs(self, cmd: Command) -> tuple[JointState, JointState | None]:
+        """torque_command and controller_state of one answer; a refusal is logged."""
+        if cmd.refused:
+            n = self.counts["unusable"]
+            if worth_saying(n):
                 self.get_logger().warning(
-                    f"unusable sample at t={t_ns} ns answered with zero torque: {e} "
-                    f"(#{self.counts['unusable']})")
-            return tp.torque_msg(t_ns, 0.0), None
-        return tp.torque_msg(t_ns, out.u), self._state_msg(t_ns, out.state)
+                    f"unusable sample at t={cmd.t_ns} ns answered with zero torque: "
+                    f"{cmd.refused} (#{n})")
+        state = None if cmd.state is None else tp.named_values_msg(cmd.t_ns, cmd.state)
+        return tp.torque_msg(cmd.t_ns, cmd.u), state
 
     def _publish(self, cmd: JointState, state: JointState | None) -> None:
         self.pub_cmd.publish(cmd)
         if state is not None:
             self.pub_state.publish(state)
 
-    def _state_msg(self, t_ns: int, state: dict[str, float]) -> JointState | None:
-        """controller_state, if anyone reads it (saves ~40 µs a sample in a bare loop)."""
-        if self.pub_state.get_subscription_count() == 0:
-            return None
-        return tp.named_values_msg(t_ns, {**state, "xi_d": self.law.xi_d})
-
     # -- parameters while running ------------------------------------------------------
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        changes: list[Callable[[], None]] = []
         for prm in params:
             if prm.name not in RUNTIME:
                 return SetParametersResult(
                     successful=False, reason=f"{prm.name} can only be set at start")
             if prm.name == "xi_d":
-                v = prm.value
-                if isinstance(v, bool) or not isinstance(v, (int, float)) \
-                        or not math.isfinite(v):
-                    return SetParametersResult(
-                        successful=False, reason=f"xi_d must be a finite number, got {v!r}")
-        for prm in params:
-            if prm.name == "xi_d":
-                self.law.xi_d = float(prm.value)
-                self.get_logger().info(f"xi_d set to {self.law.xi_d} rad")
+                try:
+                    value = check_xi_d(prm.value)
+                except ValueError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
+                changes.append(lambda v=value: self._set_xi_d(v))
+        for change in changes:
+            self.apply_change(change)
         return SetParametersResult(successful=True)
+
+    def _set_xi_d(self, value: float) -> None:
+        self.get_logger().info(f"xi_d set to {self.step.set_xi_d(value)} rad")
 
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""

@@ -20,17 +20,23 @@ with the command's stamp.
 A non-finite command is never passed on: it is replaced by zero (counted, logged). A
 repeated stamp is answered again without stepping the schedule; a stamp that goes back
 (the plant restarted) resets it. Silence on torque_command is said once, and its end.
+``deadzone.enabled`` and ``faults.enabled`` may be set while running (``ros2 param set
+/flexlink/injector faults.enabled false``): the stage is switched off (passes through) or
+on again; every other parameter is fixed at start. The per-command work is
+flexlink_faults.step's (no rclpy), which the in-process loop calls too.
 """
 
 from __future__ import annotations
 
 import inspect
-import math
 import sys
+from collections.abc import Callable
 from dataclasses import asdict
 from typing import Any
 
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from flexlink_common import topics as tp
@@ -40,9 +46,10 @@ from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_faults.deadzone import DeadZone
-from flexlink_faults.injector import load_injector_config, make_injector
+from flexlink_faults.injector import load_injector_config
 from flexlink_faults.schedules import PaperFaults40, RandomRecurringFaults
-from flexlink_sim.timebase import period_to_ns, seconds
+from flexlink_faults.step import STAGES, ActuatorStep, Applied, switchable
+from flexlink_sim.timebase import period_to_ns
 
 
 def _defaults_of(cls: type, **given: Any) -> dict[str, Any]:
@@ -70,6 +77,7 @@ DEFAULTS: dict[str, Any] = {
     "command_timeout": 0.5,  # s without torque_command before saying they stopped
     "executor": "events",
 }
+RUNTIME_SWITCHES = tuple(f"{stage}.enabled" for stage in STAGES)  # settable while running
 
 
 def library_config(p: dict[str, Any]) -> dict[str, Any]:
@@ -114,17 +122,22 @@ class InjectorNode(Node):
             else:
                 config = library_config(p)
                 source = "parameters"
-            self.injector = make_injector(config)
+            self.step: ActuatorStep = switchable(config)
+            self.injector = self.step.injector
             timeout_ns = period_to_ns(float(p["command_timeout"]), "command_timeout")
         except OSError as e:
             raise ConfigError(f"parameter config_file: cannot read {p['config_file']}: {e}"
                               ) from None
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
-        self.counts = {"nonfinite": 0, "layout": 0, "repeat": 0, "restart": 0}
+        self.counts = self.step.counts  # nonfinite, layout, and the relay's repeat, restart
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
-            self, tp.TORQUE_COMMAND, timeout_ns, self.counts, self.injector.reset,
+            self, tp.TORQUE_COMMAND, timeout_ns, self.counts, self.step.reset,
             "the schedule starts again", lambda answer: self._publish(*answer))
+        # how a parameter change is applied: at once here (the executor thread is the one
+        # that applies commands); the in-process loop applies it between two ticks instead
+        self.apply_change: Callable[[Callable[[], None]], None] = lambda change: change()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.pub_applied = self.create_publisher(JointState, tp.TORQUE_APPLIED, CONTROL_QOS)
         self.pub_fault = self.create_publisher(JointState, tp.FAULT_STATE, CONTROL_QOS)
@@ -144,33 +157,58 @@ class InjectorNode(Node):
         t_ns = tp.ns_from_stamp(msg.header.stamp)
         if not self.input.admit(t_ns):
             return
+        want = self.wants_fault()
         try:
             _, u = tp.torque_value(msg)
         except tp.MessageLayoutError as e:
-            self._count("layout", f"torque_command refused ({e}): zero command instead")
-            u = 0.0
-        if not math.isfinite(u):
-            self._count("nonfinite", f"non-finite torque_command {u!r} at t={t_ns} ns: "
-                        "zero command instead")
-            u = 0.0
-        a = self.injector.apply(seconds(t_ns), u)
-        fault = None  # fault_state, if anyone reads it
-        if self.pub_fault.get_subscription_count() > 0:
-            fault = tp.named_values_msg(
-                t_ns, tp.fault_state_values(a.fault.active, a.fault.phi, a.fault.U_f, a.U))
-        answer = (tp.torque_msg(t_ns, a.varpi), fault)
+            applied = self.step.refuse_layout(t_ns, str(e), want)
+        else:
+            applied = self.step.apply(t_ns, u, want)
+        answer = self.answer_msgs(applied)
         self.input.answered(t_ns, answer)
         self._publish(*answer)
+
+    def wants_fault(self) -> bool:
+        """fault_state only if anyone reads it."""
+        return self.pub_fault.get_subscription_count() > 0
+
+    def answer_msgs(self, a: Applied) -> tuple[JointState, JointState | None]:
+        """torque_applied and fault_state of one answer; a refusal is logged."""
+        if a.refused:
+            n = self.counts[a.kind]
+            if worth_saying(n):
+                self.get_logger().warning(f"{a.refused} (#{n})")
+        fault = None if a.fault is None else tp.named_values_msg(a.t_ns, a.fault)
+        return tp.torque_msg(a.t_ns, a.varpi), fault
 
     def _publish(self, applied: JointState, fault: JointState | None) -> None:
         self.pub_applied.publish(applied)
         if fault is not None:
             self.pub_fault.publish(fault)
 
-    def _count(self, what: str, text: str) -> None:
-        self.counts[what] += 1
-        if worth_saying(self.counts[what]):
-            self.get_logger().warning(f"{text} (#{self.counts[what]})")
+    # -- parameters while running ------------------------------------------------------
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """deadzone.enabled and faults.enabled switch a stage off or on while running;
+        every other parameter is fixed at start."""
+        changes: list[Callable[[], None]] = []
+        for prm in params:
+            stage = prm.name.removesuffix(".enabled")
+            if prm.name in RUNTIME_SWITCHES:
+                if not isinstance(prm.value, bool):
+                    return SetParametersResult(
+                        successful=False,
+                        reason=f"{prm.name} must be true or false, got {prm.value!r}")
+                changes.append(lambda s=stage, v=prm.value: self._switch(s, v))
+            elif prm.name != "use_sim_time":
+                return SetParametersResult(
+                    successful=False, reason=f"{prm.name} can only be set at start")
+        for change in changes:
+            self.apply_change(change)
+        return SetParametersResult(successful=True)
+
+    def _switch(self, stage: str, on: bool) -> None:
+        self.step.set_enabled(stage, on)
+        self.get_logger().info(f"{stage} switched {'on' if on else 'off'}")
 
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""

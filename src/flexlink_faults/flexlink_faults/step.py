@@ -1,0 +1,103 @@
+"""One command's work of the fault injector, without rclpy: the injector node and the
+in-process loop (flexlink_bringup.loop) both call this, so the actuator is applied one way.
+
+    a = ActuatorStep(injector)
+    out = a.apply(t_ns, u)          # ϖ_k = injector.apply(t_k, u_k); u non-finite → 0 first
+    out.varpi, out.fault            # torque_applied; fault_state values (or None)
+
+A non-finite command is never passed on: it is replaced by zero and counted
+(``counts["nonfinite"]``); a command whose message had the wrong layout is too
+(:meth:`ActuatorStep.refuse_layout`, ``counts["layout"]``). Each stage (dead-zone, fault
+schedule) can be switched off and on again while running (:meth:`set_enabled`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from flexlink_common import topics as tp
+from flexlink_sim.timebase import seconds
+
+from .injector import Injector, make_injector
+
+STAGES = ("deadzone", "faults")
+
+
+@dataclass(frozen=True)
+class Applied:
+    """The actuator's answer to the command stamped t_ns."""
+
+    t_ns: int
+    varpi: float  # torque_applied
+    fault: Mapping[str, float] | None  # fault_state values; None when not asked for
+    refused: str = ""  # why the command was replaced by zero ("" when it was used)
+    kind: str = ""  # the count it went to: "nonfinite" or "layout"
+
+
+def switchable(config: Mapping) -> ActuatorStep:
+    """make_injector(config) with both stages built (so either can be switched on while
+    running), then each switched as the config's ``enabled`` says."""
+    full = {k: dict(v) if isinstance(v, Mapping) else v for k, v in config.items()}
+    wanted = {}
+    for stage in STAGES:
+        section = full.setdefault(stage, {})
+        if not isinstance(section, dict):
+            break  # make_injector refuses it, naming it
+        wanted[stage] = section.get("enabled", True)
+        section["enabled"] = True
+    step = ActuatorStep(make_injector(full))
+    for stage, on in wanted.items():
+        if not isinstance(on, bool):
+            make_injector(config)  # refuses it, with the library's message
+        step.set_enabled(stage, on)
+    return step
+
+
+class ActuatorStep:
+    """The injector's per-command rule around an Injector (flexlink_faults.injector)."""
+
+    def __init__(self, injector: Injector) -> None:
+        self.injector = injector
+        self.counts: dict[str, int] = {"nonfinite": 0, "layout": 0}
+        # the configured stages, kept while switched off
+        self._stages = {"deadzone": injector.deadzone, "faults": injector.schedule}
+
+    def apply(self, t_ns: int, u: float, want_fault: bool = True, refused: str = "",
+              kind: str = "") -> Applied:
+        """ϖ of command u at t_ns (a non-finite u counts and becomes 0)."""
+        if not math.isfinite(u):
+            self.counts["nonfinite"] += 1
+            refused = f"non-finite torque_command {u!r} at t={t_ns} ns: zero command instead"
+            u, kind = 0.0, "nonfinite"
+        a = self.injector.apply(seconds(t_ns), u)
+        fault = (tp.fault_state_values(a.fault.active, a.fault.phi, a.fault.U_f, a.U)
+                 if want_fault else None)
+        return Applied(t_ns, a.varpi, fault, refused, kind)
+
+    def refuse_layout(self, t_ns: int, why: str, want_fault: bool = True) -> Applied:
+        """A command message with the wrong layout: applied as a zero command, counted."""
+        self.counts["layout"] += 1
+        return self.apply(t_ns, 0.0, want_fault,
+                          f"torque_command refused ({why}): zero command instead", "layout")
+
+    def set_enabled(self, stage: str, on: object) -> None:
+        """Switch the dead-zone or the fault schedule off (passes through) or on again."""
+        if stage not in STAGES:
+            raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
+        if not isinstance(on, bool):
+            raise ValueError(f"{stage}.enabled must be true or false, got {on!r}")
+        part = self._stages[stage] if on else None
+        if stage == "deadzone":
+            self.injector.deadzone = part
+        else:
+            self.injector.schedule = part
+
+    def enabled(self, stage: str) -> bool:
+        part = self.injector.deadzone if stage == "deadzone" else self.injector.schedule
+        return part is not None
+
+    def reset(self) -> None:
+        """The plant restarted: the schedule starts again."""
+        self.injector.reset()
