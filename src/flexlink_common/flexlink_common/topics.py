@@ -32,6 +32,8 @@ from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 
+from . import cdr
+
 NAMESPACE = "/flexlink"
 JOINT_STATES = "joint_states"
 TORQUE_COMMAND = "torque_command"
@@ -188,3 +190,57 @@ def link_shape_msg(t_ns: int, nu: Sequence[float], c: Sequence[float],
 
 def is_finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
+
+
+# -- the same layouts as CDR bytes (publish(bytes); raw=True subscriptions) --------------
+JOINT_STATES_CDR = cdr.JointStateLayout(HUB_FRAME, ("hub", "tip"), 2, 2, 2)
+TORQUE_CDR = cdr.JointStateLayout(HUB_FRAME, ("hub",), 0, 0, 1)
+_NAMED_CDR: dict[tuple[str, ...], cdr.JointStateLayout] = {}
+
+
+def joint_states_bytes(s: SensorSample) -> bytes:
+    """joint_states_msg(s), serialized."""
+    return JOINT_STATES_CDR.encode(s.t_ns, (s.xi, s.c_l, s.xi_dot, s.c_l_dot, s.varpi, 0.0))
+
+
+def torque_bytes(t_ns: int, value: float) -> bytes:
+    """torque_msg(t_ns, value), serialized."""
+    return TORQUE_CDR.encode(t_ns, (value,))
+
+
+def named_values_bytes(t_ns: int, values: Mapping[str, float]) -> bytes:
+    """named_values_msg(t_ns, values), serialized (one layout cached per set of names)."""
+    names = tuple(values)
+    layout = _NAMED_CDR.get(names)
+    if layout is None:
+        layout = _NAMED_CDR[names] = cdr.JointStateLayout(HUB_FRAME, names, len(names), 0, 0)
+    return layout.encode(t_ns, tuple(values.values()))
+
+
+def sensor_sample_of_bytes(data: bytes) -> SensorSample:
+    """joint_states bytes back to a sample; another layout raises MessageLayoutError."""
+    got = JOINT_STATES_CDR.decode(data)
+    if got is None:
+        return sensor_sample(_as_msg(data))
+    t_ns, (xi, c_l, xi_dot, c_l_dot, varpi, _) = got
+    return SensorSample(t_ns, xi, xi_dot, c_l, c_l_dot, varpi)
+
+
+def torque_value_of_bytes(data: bytes) -> tuple[int, float]:
+    """torque bytes back to (t_ns, value); another layout raises MessageLayoutError."""
+    got = TORQUE_CDR.decode(data)
+    if got is None:
+        return torque_value(_as_msg(data))
+    return got[0], got[1][0]
+
+
+def _as_msg(data: bytes) -> JointState:
+    """Bytes of another layout as a JointState (so the usual layout check names it)."""
+    try:
+        d = cdr.decode_joint_state(data)
+    except cdr.CdrError as e:
+        raise MessageLayoutError(str(e)) from None
+    msg = JointState(name=d.name, position=d.position, velocity=d.velocity, effort=d.effort)
+    msg.header.stamp = stamp_from_ns(d.t_ns)
+    msg.header.frame_id = d.frame_id
+    return msg
