@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "run_graph = flexlink_bringup.run_graph:main",
             "composed = flexlink_bringup.composed:main",
+            "loop = flexlink_bringup.loop:main",
         ],
     },
 )

@@ -127,6 +127,14 @@ def encode_joint_state(t_ns: int, frame_id: str, names: Sequence[str],
     return layout.encode(t_ns, [*position, *velocity, *effort])
 
 
+def stamp_ns(data: bytes) -> int:
+    """The header stamp (ns) of CDR JointState bytes."""
+    if len(data) < _HEADER + _STAMP.size or data[:2] != ENCAPSULATION[:2]:
+        raise CdrError(f"not CDR JointState bytes ({len(data)} bytes)")
+    sec, nanosec = _STAMP.unpack_from(data, _HEADER)
+    return sec * 1_000_000_000 + nanosec
+
+
 @dataclass(frozen=True)
 class DecodedJointState:
     t_ns: int

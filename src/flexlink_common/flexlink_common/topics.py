@@ -244,3 +244,27 @@ def _as_msg(data: bytes) -> JointState:
     msg.header.stamp = stamp_from_ns(d.t_ns)
     msg.header.frame_id = d.frame_id
     return msg
+
+
+def stamp_ns_of(msg: JointState | bytes) -> int:
+    """The header stamp of a JointState, or of its CDR bytes; bytes too short to hold one
+    raise MessageLayoutError."""
+    if isinstance(msg, (bytes, bytearray, memoryview)):
+        try:
+            return cdr.stamp_ns(bytes(msg))
+        except cdr.CdrError as e:
+            raise MessageLayoutError(str(e)) from None
+    return ns_from_stamp(msg.header.stamp)
+
+
+class Wire:
+    """How a node puts the loop topics on the wire: pre-serialized CDR (``cdr``: publish
+    bytes, raw=True subscriptions) or message objects. Both read back the same."""
+
+    def __init__(self, cdr_bytes: bool) -> None:
+        self.raw = bool(cdr_bytes)
+        self.torque = torque_bytes if self.raw else torque_msg
+        self.named_values = named_values_bytes if self.raw else named_values_msg
+        self.joint_states = joint_states_bytes if self.raw else joint_states_msg
+        self.sensor_sample = sensor_sample_of_bytes if self.raw else sensor_sample
+        self.torque_value = torque_value_of_bytes if self.raw else torque_value

@@ -12,3 +12,4 @@
     gains_file: ""
     sample_timeout: 0.5       # s without joint_states before saying they stopped
     executor: events
+    cdr: true                 # loop topics as pre-serialized CDR (false: message objects)

@@ -53,6 +53,7 @@ DEFAULTS: dict[str, Any] = {
     "gains_file": "",  # empty: share/flexlink_control/config/gains.yaml
     "sample_timeout": 0.5,  # s without joint_states before saying they stopped
     "executor": "events",
+    "cdr": True,  # loop topics as pre-serialized CDR bytes (false: message objects)
 }
 RUNTIME = ("xi_d", "use_sim_time")  # the parameters that may change while running
 
@@ -68,8 +69,10 @@ def installed_gains_file() -> Path:
 
 
 class ControllerNode(Node):
-    def __init__(self, **node_options: Any) -> None:
-        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
+    def __init__(self, in_loop: bool = False, **node_options: Any) -> None:
+        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed).
+        ``in_loop``: the in-process loop (flexlink_bringup.loop) calls ``step`` and these
+        publishers itself; no joint_states subscription then."""
         super().__init__("controller", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
         name = self._override("controller")
@@ -84,6 +87,7 @@ class ControllerNode(Node):
             validate_gains(name, {})  # refuses the unknown name, naming the allowed ones
         p = read_parameters(self, {**DEFAULTS, "gains": file_gains[name]})
         self.executor_kind = p["executor"]
+        self.wire = tp.Wire(p["cdr"])
         try:
             gains = validate_gains(name, p["gains"])
             period = float(p["sample_period"])
@@ -94,7 +98,7 @@ class ControllerNode(Node):
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # unusable, and the relay's repeat and restart
-        self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
+        self.input: RelayInput[tuple[Any, Any]] = RelayInput(
             self, tp.JOINT_STATES, timeout_ns, self.counts, self.step.reset,
             "the controller starts again from its initial state",
             lambda answer: self._publish(*answer))
@@ -105,8 +109,10 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, tp.TORQUE_COMMAND, CONTROL_QOS)
         self.pub_state = self.create_publisher(JointState, tp.CONTROLLER_STATE, CONTROL_QOS)
         self.sub: Any = None
-        steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        if in_loop:
+            return
+        steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s, "
             f"gains from {path}; waiting for a torque_command subscriber")
@@ -117,12 +123,17 @@ class ControllerNode(Node):
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.JOINT_STATES, self._on_sample,
-                                            LOOP_INPUT_QOS)
+                                            LOOP_INPUT_QOS, raw=self.wire.raw)
         self.get_logger().info("torque_command matched: taking joint_states")
 
     # -- one sample --------------------------------------------------------------------
-    def _on_sample(self, msg: JointState) -> None:
-        t_ns = tp.ns_from_stamp(msg.header.stamp)
+    def _on_sample(self, msg: JointState | bytes) -> None:
+        try:
+            t_ns = tp.stamp_ns_of(msg)
+        except tp.MessageLayoutError as e:  # bytes without even a stamp: nothing to answer
+            self.counts["unusable"] += 1
+            self.get_logger().warning(f"joint_states ignored: {e}")
+            return
         last_ns = self.input.last_ns
         if not self.input.admit(t_ns):
             return
@@ -130,7 +141,7 @@ class ControllerNode(Node):
         if note:
             self.get_logger().warning(note)
         try:
-            s = tp.sensor_sample(msg)
+            s = self.wire.sensor_sample(msg)
         except tp.MessageLayoutError as e:
             cmd = self.step.refuse(t_ns, str(e))
         else:
@@ -143,7 +154,7 @@ class ControllerNode(Node):
         """controller_state only if anyone reads it (saves ~40 µs a sample in a bare loop)."""
         return self.pub_state.get_subscription_count() > 0
 
-    def answer_msgs(self, cmd: Command) -> tuple[JointState, JointState | None]:
+    def answer_msgs(self, cmd: Command) -> tuple[Any, Any]:
         """torque_command and controller_state of one answer; a refusal is logged."""
         if cmd.refused:
             n = self.counts["unusable"]
@@ -151,10 +162,11 @@ class ControllerNode(Node):
                 self.get_logger().warning(
                     f"unusable sample at t={cmd.t_ns} ns answered with zero torque: "
                     f"{cmd.refused} (#{n})")
-        state = None if cmd.state is None else tp.named_values_msg(cmd.t_ns, cmd.state)
-        return tp.torque_msg(cmd.t_ns, cmd.u), state
+        w = self.wire
+        state = None if cmd.state is None else w.named_values(cmd.t_ns, cmd.state)
+        return w.torque(cmd.t_ns, cmd.u), state
 
-    def _publish(self, cmd: JointState, state: JointState | None) -> None:
+    def _publish(self, cmd: Any, state: Any) -> None:
         self.pub_cmd.publish(cmd)
         if state is not None:
             self.pub_state.publish(state)

@@ -6,6 +6,7 @@
     config_file: ""
     command_timeout: 0.5      # s without torque_command before saying they stopped
     executor: events
+    cdr: true                 # loop topics as pre-serialized CDR (false: message objects)
     deadzone:
       enabled: true
       d_r: 1.0

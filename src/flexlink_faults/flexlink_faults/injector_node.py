@@ -76,6 +76,7 @@ DEFAULTS: dict[str, Any] = {
     },
     "command_timeout": 0.5,  # s without torque_command before saying they stopped
     "executor": "events",
+    "cdr": True,  # loop topics as pre-serialized CDR bytes (false: message objects)
 }
 RUNTIME_SWITCHES = tuple(f"{stage}.enabled" for stage in STAGES)  # settable while running
 
@@ -109,12 +110,15 @@ def library_config(p: dict[str, Any]) -> dict[str, Any]:
 
 
 class InjectorNode(Node):
-    def __init__(self, **node_options: Any) -> None:
-        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
+    def __init__(self, in_loop: bool = False, **node_options: Any) -> None:
+        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed).
+        ``in_loop``: the in-process loop (flexlink_bringup.loop) calls ``step`` and these
+        publishers itself; no torque_command subscription then."""
         super().__init__("injector", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
         p = read_parameters(self, DEFAULTS)
         self.executor_kind = p["executor"]
+        self.wire = tp.Wire(p["cdr"])
         try:
             if p["config_file"]:
                 config = load_injector_config(p["config_file"])
@@ -131,7 +135,7 @@ class InjectorNode(Node):
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # nonfinite, layout, and the relay's repeat, restart
-        self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
+        self.input: RelayInput[tuple[Any, Any]] = RelayInput(
             self, tp.TORQUE_COMMAND, timeout_ns, self.counts, self.step.reset,
             "the schedule starts again", lambda answer: self._publish(*answer))
         # how a parameter change is applied: at once here (the executor thread is the one
@@ -142,6 +146,8 @@ class InjectorNode(Node):
         self.pub_applied = self.create_publisher(JointState, tp.TORQUE_APPLIED, CONTROL_QOS)
         self.pub_fault = self.create_publisher(JointState, tp.FAULT_STATE, CONTROL_QOS)
         self.sub: Any = None
+        if in_loop:
+            return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         self.get_logger().info(f"injector from {source}: {self.injector!r}; waiting for a "
                                "torque_applied subscriber")
@@ -150,16 +156,21 @@ class InjectorNode(Node):
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.TORQUE_COMMAND, self._on_command,
-                                            LOOP_INPUT_QOS)
+                                            LOOP_INPUT_QOS, raw=self.wire.raw)
         self.get_logger().info("torque_applied matched: taking torque_command")
 
-    def _on_command(self, msg: JointState) -> None:
-        t_ns = tp.ns_from_stamp(msg.header.stamp)
+    def _on_command(self, msg: JointState | bytes) -> None:
+        try:
+            t_ns = tp.stamp_ns_of(msg)
+        except tp.MessageLayoutError as e:  # bytes without even a stamp: nothing to answer
+            self.counts["layout"] += 1
+            self.get_logger().warning(f"torque_command ignored: {e}")
+            return
         if not self.input.admit(t_ns):
             return
         want = self.wants_fault()
         try:
-            _, u = tp.torque_value(msg)
+            _, u = self.wire.torque_value(msg)
         except tp.MessageLayoutError as e:
             applied = self.step.refuse_layout(t_ns, str(e), want)
         else:
@@ -172,16 +183,17 @@ class InjectorNode(Node):
         """fault_state only if anyone reads it."""
         return self.pub_fault.get_subscription_count() > 0
 
-    def answer_msgs(self, a: Applied) -> tuple[JointState, JointState | None]:
+    def answer_msgs(self, a: Applied) -> tuple[Any, Any]:
         """torque_applied and fault_state of one answer; a refusal is logged."""
         if a.refused:
             n = self.counts[a.kind]
             if worth_saying(n):
                 self.get_logger().warning(f"{a.refused} (#{n})")
-        fault = None if a.fault is None else tp.named_values_msg(a.t_ns, a.fault)
-        return tp.torque_msg(a.t_ns, a.varpi), fault
+        w = self.wire
+        fault = None if a.fault is None else w.named_values(a.t_ns, a.fault)
+        return w.torque(a.t_ns, a.varpi), fault
 
-    def _publish(self, applied: JointState, fault: JointState | None) -> None:
+    def _publish(self, applied: Any, fault: Any) -> None:
         self.pub_applied.publish(applied)
         if fault is not None:
             self.pub_fault.publish(fault)

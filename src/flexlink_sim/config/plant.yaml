@@ -12,8 +12,10 @@
     shape_period: 0.02        # s between link_shape markers
     min_subscribers: 1        # joint_states subscriptions to wait for before sample 0
     realtime_priority: 0      # SCHED_FIFO priority of the tick thread; 0: normal scheduling
+    busy_wait: 0.0            # s at the end of each period spun, not slept (e.g. 2.0e-4)
     samples_file: ""          # .npz of every sample and the tick timing, written at the end
     executor: events          # events (rclpy EventsExecutor) | single (SingleThreadedExecutor)
+    cdr: true                 # loop topics as pre-serialized CDR (false: message objects)
     plant:
       period: 0.001           # s: the hardware (control) rate, 1 kHz
       n_elements: 19          # finite-difference grid: l / 19 = 0.0221 m (the paper's)

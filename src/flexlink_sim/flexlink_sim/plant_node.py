@@ -63,8 +63,10 @@ DEFAULTS: dict[str, Any] = {
     "shape_period": 0.02,  # s between link_shape markers (50 Hz)
     "min_subscribers": 1,  # joint_states subscriptions to wait for before sample 0
     "realtime_priority": 0,  # SCHED_FIFO priority of the tick thread (0: normal)
+    "busy_wait": 0.0,  # s at the end of each period spun instead of slept (realtime)
     "samples_file": "",  # .npz of every sample, written at the end
     "executor": "events",
+    "cdr": True,  # loop topics as pre-serialized CDR bytes (false: message objects)
 }
 
 
@@ -76,8 +78,11 @@ def _positive(p: dict, name: str) -> float:
 
 
 class PlantNode(Node):
-    def __init__(self, **node_options: Any) -> None:
-        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
+    def __init__(self, in_loop: bool = False, **node_options: Any) -> None:
+        """node_options go to rclpy's Node (e.g. parameter_overrides, when composed).
+        ``in_loop``: the in-process loop (flexlink_bringup.loop) drives the plant and these
+        publishers itself; the node then only reads and checks its parameters and offers
+        its topics (no torque_applied subscription, no tick thread of its own)."""
         super().__init__("plant", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
         p = read_parameters(self, DEFAULTS)
@@ -85,6 +90,7 @@ class PlantNode(Node):
             raise ConfigError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
         self.mode = p["mode"]
         self.executor_kind = p["executor"]
+        self.wire = tp.Wire(p["cdr"])
         try:
             self.plant = Plant(PlantConfig.from_mapping(p["plant"]))
         except ValueError as e:
@@ -108,6 +114,11 @@ class PlantNode(Node):
         self.priority = int(p["realtime_priority"])
         if not 0 <= self.priority <= 99:
             raise ConfigError(f"parameter realtime_priority must be in 0..99, got {self.priority}")
+        bw = p["busy_wait"]
+        if isinstance(bw, bool) or not isinstance(bw, (int, float)) \
+                or not 0 <= bw * 1e9 < self.period_ns:
+            raise ConfigError(f"parameter busy_wait must be in [0, period) s, got {bw!r}")
+        self.busy_ns = round(bw * 1e9)
         self.samples_file = str(p["samples_file"])
         limit = self.plant.config.torque_limit
         self.hold = TorqueHold(lambda v: sanitize_torque(v, limit), watchdog_ns)
@@ -122,15 +133,18 @@ class PlantNode(Node):
         self._sent_at = 0
         self._first_ns = 0  # when sample 0 went out
         self._wall_s = 0.0  # from sample 0 to the end of the run
-        self._last_msgs: tuple[Clock | None, JointState] | None = None
+        self._last_msgs: tuple[Clock | None, Any] | None = None
 
         self.pub_states = self.create_publisher(JointState, tp.JOINT_STATES, CONTROL_QOS)
         self.pub_profile = self.create_publisher(JointState, tp.DEFLECTION_PROFILE, DISPLAY_QOS)
         self.pub_shape = self.create_publisher(Marker, tp.LINK_SHAPE, DISPLAY_QOS)
         self.pub_clock = (self.create_publisher(Clock, tp.CLOCK, CLOCK_QOS)
                           if self.mode == "lockstep" else None)
+        if in_loop:
+            return
         self.sub_torque = self.create_subscription(JointState, tp.TORQUE_APPLIED,
-                                                   self._on_torque, LOOP_INPUT_QOS)
+                                                   self._on_torque, LOOP_INPUT_QOS,
+                                                   raw=self.wire.raw)
         self._rt_done = threading.Event()  # set by the tick thread; the executor finishes
         steady_timer(self, 0.05, lambda: self._rt_done.is_set() and self._finish())
         self.get_logger().info(
@@ -166,7 +180,7 @@ class PlantNode(Node):
         if self.pub_clock is not None and k % self.clock_every == 0:
             clock = Clock(clock=tp.stamp_from_ns(t_ns))
             self.pub_clock.publish(clock)
-        msg = tp.joint_states_msg(s)
+        msg = self.wire.joint_states(s)
         self._waiting_ns, self._sent_at = t_ns, time.monotonic_ns()
         if k == 0:
             self._first_ns = self._sent_at
@@ -183,10 +197,10 @@ class PlantNode(Node):
         return self.n_samples > 0 and self.plant.k + 1 >= self.n_samples
 
     # -- torque in ---------------------------------------------------------------------
-    def _on_torque(self, msg: JointState) -> None:
+    def _on_torque(self, msg: JointState | bytes) -> None:
         now = time.monotonic_ns()
         try:
-            t_ns, value = tp.torque_value(msg)
+            t_ns, value = self.wire.torque_value(msg)
         except tp.MessageLayoutError as e:
             self._count("layout", f"torque_applied refused: {e}")
             return
@@ -261,10 +275,7 @@ class PlantNode(Node):
         while not self._stop.is_set():
             k = self.plant.k
             deadline = t0 + (k + 1) * period
-            now = time.monotonic_ns()
-            if deadline > now:
-                time.sleep((deadline - now) / 1e9)
-                now = time.monotonic_ns()
+            now = wait_until(deadline, self.busy_ns)
             with self.lock:
                 tick = self.hold.tick(k * period, now)
             self.log.tick(tick.on_time, now - deadline, self.hold.tripped)
@@ -319,6 +330,18 @@ class PlantNode(Node):
             self._wall_s = (time.monotonic_ns() - self._first_ns) / 1e9
         if self.samples_file:
             self.log.save(self.samples_file, self.stats())
+
+
+def wait_until(deadline_ns: int, busy_ns: int = 0) -> int:
+    """Sleep until ``busy_ns`` before the monotonic deadline, spin the rest (a sleep wakes
+    tens of µs late; a spin does not); returns the time it returned at."""
+    now = time.monotonic_ns()
+    if deadline_ns - busy_ns > now:
+        time.sleep((deadline_ns - busy_ns - now) / 1e9)
+        now = time.monotonic_ns()
+    while now < deadline_ns:
+        now = time.monotonic_ns()
+    return now
 
 
 class Log:
