@@ -72,6 +72,22 @@ def percentiles(x_us: np.ndarray) -> dict[str, float]:
             "latency_us_max": round(float(np.max(x_us)), 1)}
 
 
+def fifo(procs: dict[str, NodeProcess], priority: int) -> None:
+    """SCHED_FIFO for every thread of the graph's node processes (as run_graph --priority
+    does at exec), where permitted."""
+    if priority <= 0:
+        return
+    for name, p in procs.items():
+        if name == "recorder":
+            continue
+        for tid in os.listdir(f"/proc/{p.proc.pid}/task"):
+            try:
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+            except OSError as e:
+                print(f"[bench_realtime] SCHED_FIFO refused for {name}: {e}", flush=True)
+                return
+
+
 # -- the layouts --------------------------------------------------------------------------
 def start_layout(layout: str, mode: str, duration: float, domain: int, tmp: Path,
                  samples: Path, priority: int, busy_us: float, min_subs: int
@@ -87,13 +103,12 @@ def start_layout(layout: str, mode: str, duration: float, domain: int, tmp: Path
     for name in ("injector", "controller", "plant"):
         s = graph.spec(name)
         params: dict[str, object] = {"cdr": cheap}
-        if cheap:
-            params["realtime_priority"] = priority
         if name == "plant":
             params.update(duration=duration, samples_file=str(samples),
                           min_subscribers=min_subs)
             if cheap:
                 params["busy_wait"] = busy_us * 1e-6
+                params["realtime_priority"] = priority
         procs[name] = NodeProcess(s.package, s.executable, graph.ros_args(s, mode,
                                   params=params), domain, tmp, tag=f"{layout}-{mode}-{name}")
     return procs
@@ -116,8 +131,12 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
             procs.update(start_layout(layout, mode, duration, domain, tmp, samples, priority,
                                       busy_us, 2 if record else 1))
             main = procs.get("plant") or procs["loop"]
+            if layout == "three_process":
+                fifo(procs, priority)
             if not main.wait_for_output("sample 0 goes out", 120):
                 raise RuntimeError(f"{layout} did not start:\n" + main.output())
+            if layout == "three_process":
+                fifo(procs, priority)  # the threads started since
             t0 = time.monotonic()
             cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
             while main.proc.poll() is None and "run complete" not in main.output():

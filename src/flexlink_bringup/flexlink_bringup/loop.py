@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import threading
 import time
@@ -125,6 +126,7 @@ class Outbox:
     def __init__(self, plant: Any, controller: Any, injector: Any,
                  gate: TickGate | None) -> None:
         self.plant, self.controller, self.injector = plant, controller, injector
+        self.priority = int(plant.priority)
         self.gate = gate
         self.queue: deque[Item] = deque()
         self.published = dict.fromkeys((tp.JOINT_STATES, tp.TORQUE_COMMAND,
@@ -157,6 +159,7 @@ class Outbox:
     def _run(self) -> None:
         q, gate = self.queue, self.gate
         assert gate is not None
+        fifo(self.priority - 1)  # above the machine's other work: it holds the GIL
         while True:
             self._wake.wait(0.05)
             self._wake.clear()
@@ -348,6 +351,18 @@ class SimLoop:
             self.node.log.save(self.node.samples_file, self.stats())
 
 
+def fifo(priority: int) -> bool:
+    """SCHED_FIFO at ``priority`` for the calling thread (threads it starts inherit it);
+    False where refused or priority < 1 (the tick thread says so, once)."""
+    if priority < 1:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError):
+        return False
+    return True
+
+
 # -- process ------------------------------------------------------------------------------
 def main(argv: Sequence[str] | None = None) -> int:
     a = parse_args(sys.argv[1:] if argv is None else argv)
@@ -372,6 +387,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 loop.append(SimLoop(built["plant"], built["controller"], node))
             return node
         return build
+
+    # every thread that takes the GIL runs under SCHED_FIFO when the tick thread does: a
+    # normal thread holding the GIL, preempted by the machine's other work, would hold the
+    # tick thread up until it runs again (priority inversion; measured in the README).
+    # The executor and DDS threads (started from here) get priority - 2, the publisher
+    # thread priority - 1, the tick thread the priority itself.
+    if a.priority:
+        fifo(a.priority - 2 if a.priority > 2 else 1)
 
     def on_shutdown(node: Any) -> None:
         if loop:
