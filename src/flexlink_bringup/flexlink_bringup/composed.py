@@ -68,7 +68,7 @@ def overrides(spec: NodeSpec, a: argparse.Namespace) -> list[Parameter]:
     values = file_parameters(path, spec.name)
     values.update(mode_parameters(spec, a.mode))
     values.update(node_params(spec, a.duration, a.samples_file, a.controller,
-                              a.min_subscribers))
+                              a.min_subscribers, getattr(a, "plant", "sim")))
     for assignment in cli_params(spec, a.param):
         name, _, text = assignment.partition(":=")
         values[name] = yaml.safe_load(text)

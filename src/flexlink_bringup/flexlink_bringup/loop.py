@@ -54,7 +54,7 @@ from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes, when_
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.plant_node import wait_until
 
-from .graph import MODES, NODES, PLANTS
+from .graph import MODES, PLANTS, nodes
 
 SWITCH_INTERVAL = 1e-4  # s: a thread waiting for the GIL gets it within this (default 5 ms)
 GUARD_NS = 150_000  # the publisher thread stops this long before the next tick
@@ -94,48 +94,43 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 
 # -- the publisher side -------------------------------------------------------------------
 class TickGate:
-    """When the publisher thread may hold the GIL: from the end of a tick's work until
-    ``guard_ns`` before the next tick."""
+    """When the publisher thread may hold the GIL: from the end of a tick's work (its
+    write) until ``guard_ns`` before the next tick."""
 
     def __init__(self, guard_ns: int) -> None:
         self.guard_ns = guard_ns
         self.closes_ns = 0  # monotonic ns after which the publisher must wait
-        self._ticked = threading.Event()
+        self.ticked = threading.Event()
 
     def opened(self, next_tick_ns: int) -> None:
-        """Tick thread: this tick's work is done; the next one is at next_tick_ns."""
+        """Tick thread: this tick's write is done; the next tick is at next_tick_ns."""
         self.closes_ns = next_tick_ns - self.guard_ns
-        self._ticked.set()
+        self.ticked.set()
 
-    def wait_open(self, stop: threading.Event) -> None:
-        """Publisher thread: return when publishing now cannot delay a tick."""
-        while not stop.is_set():
-            self._ticked.clear()
-            if time.monotonic_ns() < self.closes_ns:
-                return
-            self._ticked.wait(0.01)
+    def is_open(self) -> bool:
+        return time.monotonic_ns() < self.closes_ns
 
 
-Item = tuple  # (t_ns, SensorSample, Command, Applied, profile or None, clock?)
+Item = tuple  # (t_ns, SensorSample, Command, Applied, (flags, x_k) or None, clock?)
 
 
 class Outbox:
     """Everything the loop publishes, in order, none dropped; from a thread of its own
-    (realtime) or inline (lockstep: :meth:`publish_now`)."""
+    that publishes only while the gate is open (realtime), or inline (lockstep:
+    :meth:`publish_now`)."""
 
-    def __init__(self, plant: Any, controller: Any, injector: Any,
-                 gate: TickGate | None) -> None:
+    def __init__(self, plant: Any, controller: Any, injector: Any, gate: TickGate | None,
+                 priority: int = 0) -> None:
         self.plant, self.controller, self.injector = plant, controller, injector
-        self.priority = int(plant.priority)
         self.gate = gate
+        self.priority = priority
         self.queue: deque[Item] = deque()
         self.published = dict.fromkeys((tp.JOINT_STATES, tp.TORQUE_COMMAND,
                                         tp.TORQUE_APPLIED, tp.CONTROLLER_STATE,
                                         tp.FAULT_STATE, tp.DEFLECTION_PROFILE,
                                         tp.LINK_SHAPE, tp.CLOCK), 0)
         self.max_backlog = 0
-        self._wake = threading.Event()
-        self._stop = threading.Event()
+        self.pub_clock = getattr(plant, "pub_clock", None)
         self._closing = False
         self._thread: threading.Thread | None = None
         if gate is not None:
@@ -143,42 +138,39 @@ class Outbox:
             self._thread.start()
 
     def put(self, item: Item) -> None:
-        """Tick thread: one sample's worth of messages (a deque append: < 1 µs)."""
+        """Tick thread: one sample's worth of messages (a deque append, no wake-up: the
+        gate's opening wakes the publisher)."""
         self.queue.append(item)
-        self._wake.set()
 
     def close(self, timeout: float = 10.0) -> None:
         """Publish what is left, then end the thread."""
         self._closing = True
-        self._wake.set()
         if self._thread is not None:
+            assert self.gate is not None
+            self.gate.ticked.set()
             self._thread.join(timeout)
-            self._stop.set()
-            self._thread.join(1.0)
 
     def _run(self) -> None:
         q, gate = self.queue, self.gate
         assert gate is not None
         fifo(self.priority - 1)  # above the machine's other work: it holds the GIL
         while True:
-            self._wake.wait(0.05)
-            self._wake.clear()
-            while q:
-                if len(q) > self.max_backlog:
-                    self.max_backlog = len(q)
-                if not self._closing:
-                    gate.wait_open(self._stop)
+            gate.ticked.wait(0.05)
+            gate.ticked.clear()
+            if len(q) > self.max_backlog:
+                self.max_backlog = len(q)
+            while q and (self._closing or gate.is_open()):
                 self.publish_now(q.popleft())
-            if self._closing:
+            if self._closing and not q:
                 return
 
     def publish_now(self, item: Item) -> None:
         t_ns, s, cmd, applied, profile, clock = item
         pl, c, inj, n = self.plant, self.controller, self.injector, self.published
-        if clock and pl.pub_clock is not None:
+        if clock and self.pub_clock is not None:
             from rosgraph_msgs.msg import Clock
 
-            pl.pub_clock.publish(Clock(clock=tp.stamp_from_ns(t_ns)))
+            self.pub_clock.publish(Clock(clock=tp.stamp_from_ns(t_ns)))
             n[tp.CLOCK] += 1
         pl.pub_states.publish(tp.joint_states_bytes(s))
         c.pub_cmd.publish(tp.torque_bytes(t_ns, cmd.u))
@@ -214,7 +206,8 @@ class SimLoop:
         controller.apply_change = injector.apply_change = self.changes.append
         self.lockstep = plant_node.mode == "lockstep"
         self.gate = None if self.lockstep else TickGate(GUARD_NS)
-        self.outbox = Outbox(plant_node, controller, injector, self.gate)
+        self.outbox = Outbox(plant_node, controller, injector, self.gate,
+                             int(plant_node.priority))
         self.stop = threading.Event()
         self.thread: threading.Thread | None = None
         self.counts = {"on_time": 0, "late": 0}
@@ -351,6 +344,58 @@ class SimLoop:
             self.node.log.save(self.node.samples_file, self.stats())
 
 
+class DriverLoop:
+    """The rig's loop: the driver's own read loop thread (paced by the HIL task's blocking
+    read, with the driver's safety, watchdog and 0 V paths) calls :meth:`answer` for each
+    sample instead of publishing it and waiting for torque_applied."""
+
+    def __init__(self, driver: Any, controller: Any, injector: Any) -> None:
+        self.driver, self.controller, self.injector = driver, controller, injector
+        self.changes: deque[Callable[[], None]] = deque()
+        controller.apply_change = injector.apply_change = self.changes.append
+        self.gate = TickGate(GUARD_NS)
+        self.outbox = Outbox(driver, controller, injector, self.gate,
+                             int(driver.cfg.realtime_priority))
+        self.ctrl, self.inj = controller.step, injector.step
+        self._k = 0
+        self._want = (False, False)
+        self._finished = False
+        driver.local_written = self.gate.opened
+        driver.local_answer = self.answer  # the driver starts its task once this is set
+
+    def answer(self, t_ns: int, m: Any, varpi: float, next_due_ns: int) -> float:
+        """One sample: parameter changes, then u_k and ϖ_k; its messages queued."""
+        changes = self.changes
+        while changes:  # between two ticks
+            changes.popleft()()
+        if self._k % 100 == 0:
+            self._want = (self.controller.pub_state.get_subscription_count() > 0,
+                          self.injector.pub_fault.get_subscription_count() > 0)
+        self._k += 1
+        cmd = self.ctrl.command(t_ns, m.xi, m.xi_dot, m.c_l, self._want[0])
+        a = self.inj.apply(t_ns, cmd.u, self._want[1])
+        self.outbox.put((t_ns, tp.SensorSample(t_ns, m.xi, m.xi_dot, m.c_l, m.c_l_dot,
+                                                varpi), cmd, a, None, False))
+        if a.refused or cmd.refused:
+            if cmd.refused:
+                self.controller.answer_msgs(cmd)
+            if a.refused:
+                self.injector.answer_msgs(a)
+        return a.varpi
+
+    def finish(self) -> None:
+        """The driver's release (loop stopped, 0 V, card closed), then what is left to
+        publish."""
+        if self._finished:
+            return
+        self._finished = True
+        self.driver.release()
+        self.outbox.close()
+        self.driver.get_logger().info(
+            f"in-process loop: published {json.dumps(self.outbox.published)}, "
+            f"controller {self.controller.counts}, injector {self.injector.counts}")
+
+
 def fifo(priority: int) -> bool:
     """SCHED_FIFO at ``priority`` for the calling thread (threads it starts inherit it);
     False where refused or priority < 1 (the tick thread says so, once)."""
@@ -369,14 +414,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .composed import node_classes, overrides
 
     a.samples_file = a.samples_file or ""
+    specs = nodes(a.plant)
     try:
-        params = {s.name: overrides(s, a) for s in NODES}
+        params = {s.name: overrides(s, a) for s in specs}
     except (ConfigError, ValueError, TypeError) as e:
         print(f"[loop] configuration error: {e}", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     classes = node_classes()
+    if a.plant == "driver":
+        from flexlink_hardware.driver_node import DriverNode
+
+        classes["plant"] = DriverNode
     built: dict[str, Any] = {}
-    loop: list[SimLoop] = []
+    loop: list[SimLoop | DriverLoop] = []
 
     def make(name: str) -> Callable[[], Any]:
         def build() -> Any:
@@ -384,7 +434,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  use_global_arguments=False)
             built[name] = node
             if name == "injector":  # the last one: the loop over all three
-                loop.append(SimLoop(built["plant"], built["controller"], node))
+                kind = DriverLoop if a.plant == "driver" else SimLoop
+                loop.append(kind(built["plant"], built["controller"], node))
             return node
         return build
 

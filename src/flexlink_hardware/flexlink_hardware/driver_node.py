@@ -40,7 +40,8 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
@@ -52,6 +53,7 @@ from flexlink_common import topics
 from flexlink_common.node_main import ConfigError, make_executor, run
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
+from flexlink_sim.sensors import Measurement
 
 from .config import DriverConfig, defaults
 from .core import DriverCore, Event, SamplePhase
@@ -68,9 +70,18 @@ SWITCH_INTERVAL = 2.5e-4  # s: let the loop thread take the GIL promptly after i
 
 
 class DriverNode(LifecycleNode):
-    def __init__(self) -> None:
+    def __init__(self, in_loop: bool = False, **node_options: Any) -> None:
+        """node_options go to rclpy's Node (parameter_overrides, in the in-process loop).
+        ``in_loop``: flexlink_bringup.loop sets :attr:`local_answer`, which the read loop
+        calls for each sample's torque instead of publishing joint_states and waiting for
+        torque_applied (the loop's controller and injector are in this process)."""
         super().__init__("driver", namespace=topics.NAMESPACE,
-                         automatically_declare_parameters_from_overrides=True)
+                         automatically_declare_parameters_from_overrides=True,
+                         **node_options)
+        self.in_loop = in_loop
+        # in the loop: (t_ns, measurement, torque being applied, next sample due) → ϖ
+        self.local_answer: Callable[[int, Measurement, float, int], float] | None = None
+        self.local_written: Callable[[int], None] | None = None  # after the write: next due
         try:
             self.cfg = cfg = DriverConfig.from_mapping(read_parameters(self, defaults()))
         except ValueError as e:
@@ -207,6 +218,9 @@ class DriverNode(LifecycleNode):
 
     def _graph_ready(self) -> bool:
         n = self.cfg.min_subscribers
+        if self.in_loop:  # the loop's own controller counts as one joint_states reader
+            return self.local_answer is not None and (
+                self.pub_states.get_subscription_count() + 1 >= n)
         return n == 0 or (self.pub_states.get_subscription_count() >= n
                           and self.sub_torque.get_publisher_count() >= 1)
 
@@ -236,6 +250,7 @@ class DriverNode(LifecycleNode):
     # -- the read loop (its own thread) ------------------------------------------------
     def _loop(self) -> None:
         core, session, lock = self.core, self.session, self._lock
+        local = self.local_answer
         executor = self._loop_executor
         wait_ns = round(self.cfg.command_wait * 1e9)
         phase = SamplePhase(self.cfg.period_ns)
@@ -255,13 +270,22 @@ class DriverNode(LifecycleNode):
                 m = core.measure(*sample)
                 t_ns = self._base_ns + core.t_ns()
                 varpi = core.applied
-                self.pub_states.publish(topics.joint_states_msg(topics.SensorSample(
-                    t_ns, m.xi, m.xi_dot, m.c_l, m.c_l_dot, varpi)))
-                publish_ns = time.monotonic_ns()
+                if local is not None:  # the in-process loop: controller and injector here
+                    answer = local(t_ns, m, varpi, due + self.cfg.period_ns)
+                    now = time.monotonic_ns()
+                    with lock:
+                        core.receive(t_ns - self._base_ns, answer, now)
+                    self.samples.latency(core.k, t_ns, now)
+                    publish_ns = now
+                else:
+                    self.pub_states.publish(topics.joint_states_msg(topics.SensorSample(
+                        t_ns, m.xi, m.xi_dot, m.c_l, m.c_l_dot, varpi)))
+                    publish_ns = time.monotonic_ns()
                 # wait for this sample's torque until command_wait after its due time (a
                 # read that returned late, the loop behind, does not wait at all)
-                executor.spin_once(timeout_sec=0)  # what came in during the read
-                while not core.answered():
+                if local is None:
+                    executor.spin_once(timeout_sec=0)  # what came in during the read
+                while local is None and not core.answered():
                     left = due + wait_ns - time.monotonic_ns()
                     if left <= 0:
                         break
@@ -270,6 +294,8 @@ class DriverNode(LifecycleNode):
                     actuation, events = core.actuate(time.monotonic_ns(), m)
                     held = core.hold.stamp_ns
                 session.write(actuation.daq_volts)
+                if local is not None and self.local_written is not None:
+                    self.local_written(due + self.cfg.period_ns)
                 self.samples.sample(t_ns, due, m, varpi, actuation, held, read_ns,
                                     publish_ns, time.monotonic_ns())
                 if events or core.k % self._status_every == 0:
