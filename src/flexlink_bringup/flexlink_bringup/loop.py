@@ -58,7 +58,8 @@ from .graph import MODES, PLANTS, nodes
 
 SWITCH_INTERVAL = 1e-4  # s: a thread waiting for the GIL gets it within this (default 5 ms)
 GUARD_NS = 150_000  # the publisher thread stops this long before the next tick
-ACK_EVERY = 256  # lockstep: samples between waits for the readers' acknowledgements
+ACK_EVERY = 50  # lockstep: samples between waits for the readers' acknowledgements (the
+# display topics keep 10 messages, one every 10 samples at the least: 100 samples)
 ACK_TIMEOUT = 5.0  # s
 
 
@@ -311,8 +312,10 @@ class SimLoop:
     def _wait_acked(self) -> None:
         """Lockstep: never more unacknowledged messages than the writers' history keeps
         (a slow reader, e.g. the recorder, still gets every one)."""
-        for pub in (self.node.pub_states, self.controller.pub_cmd, self.injector.pub_applied,
-                    self.controller.pub_state, self.injector.pub_fault):
+        n = self.node
+        for pub in (n.pub_states, self.controller.pub_cmd, self.injector.pub_applied,
+                    self.controller.pub_state, self.injector.pub_fault, n.pub_profile,
+                    n.pub_shape, n.pub_clock):
             pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
 
     def _say(self, cmd: Any, a: Any) -> None:
