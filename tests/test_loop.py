@@ -15,12 +15,12 @@ import math
 
 import numpy as np
 import pytest
+from probe import Probe
 from ros_harness import NodeProcess, allocate_domain
 from test_nodes_lockstep import DURATION, PERIOD_NS, N, assert_equals_offline
 from test_nodes_lockstep import start as start_node
 
 from flexlink_common import topics as tp
-from flexlink_common.probe import Probe
 
 LOOP_TOPICS = (tp.JOINT_STATES, tp.TORQUE_COMMAND, tp.TORQUE_APPLIED, tp.CONTROLLER_STATE,
                tp.FAULT_STATE)

@@ -61,9 +61,8 @@ def test_actuator_step_is_the_injector_and_zeroes_a_nonfinite_command():
     for k in range(2000):
         t_ns = k * PERIOD_NS
         u = math.sin(k / 100)
-        a, b = step.apply(t_ns, u), ref.apply(t_ns / 1e9, u)
-        assert a.varpi == b.varpi and a.fault["U"] == b.U
-        assert a.fault["active"] == float(b.fault.active)
+        a, b = step.apply(t_ns, u), ref.apply(t_ns, u)
+        assert a.varpi == b.varpi and a.U == b.U and a.fault == b.fault
     out = step.apply(2000 * PERIOD_NS, math.inf)
     assert math.isfinite(out.varpi) and out.kind == "nonfinite"
     assert step.counts == {"nonfinite": 1, "layout": 0}
@@ -77,7 +76,7 @@ def test_each_stage_switches_off_and_on_again_while_running():
     step.set_enabled("deadzone", True)
     step.set_enabled("faults", False)
     assert step.apply(500 * PERIOD_NS, 0.5).varpi == make_injector(
-        {"faults": {"enabled": False}}).apply(0.5, 0.5).varpi
+        {"faults": {"enabled": False}}).apply(500 * PERIOD_NS, 0.5).varpi
     with pytest.raises(ValueError, match="true or false"):
         step.set_enabled("faults", 1)
     with pytest.raises(ValueError, match="stage"):

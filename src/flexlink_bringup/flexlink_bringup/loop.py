@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import threading
 import time
@@ -51,6 +50,8 @@ from rclpy.duration import Duration
 
 from flexlink_common import topics as tp
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes, when_ready
+from flexlink_common.rt import tune_thread
+from flexlink_faults.injector_node import fault_values
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.plant_node import wait_until
 
@@ -183,7 +184,7 @@ class Outbox:
         inj.pub_applied.publish(tp.torque_bytes(t_ns, applied.varpi))
         n[tp.TORQUE_APPLIED] += 1
         if applied.fault is not None:
-            inj.pub_fault.publish(tp.named_values_bytes(t_ns, applied.fault))
+            inj.pub_fault.publish(tp.named_values_bytes(t_ns, fault_values(applied)))
             n[tp.FAULT_STATE] += 1
         if profile is not None:
             every, x_k = profile
@@ -402,13 +403,7 @@ class DriverLoop:
 def fifo(priority: int) -> bool:
     """SCHED_FIFO at ``priority`` for the calling thread (threads it starts inherit it);
     False where refused or priority < 1 (the tick thread says so, once)."""
-    if priority < 1:
-        return False
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (OSError, AttributeError):
-        return False
-    return True
+    return priority >= 1 and tune_thread(priority) is None
 
 
 # -- process ------------------------------------------------------------------------------

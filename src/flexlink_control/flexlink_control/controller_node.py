@@ -1,14 +1,14 @@
 """The controller node: one command per joint_states sample, from the library's control law.
 
     controller --ros-args --params-file share/flexlink_control/config/controller.yaml \
-        [-p controller:=pdc] [-p gains.k_p:=10.0]
+        [-p controller:=pdc] [-p pdc.k_p:=10.0]
 
-Parameters: ``controller`` (diftc | pdc | bc | ftc), ``xi_d`` (rad; may be changed while
-running, e.g. ``ros2 param set /flexlink/controller xi_d 0.5``), ``sample_period`` (s, the
-plant's), ``gains_file`` (the library's gains.yaml; empty: the installed one) and
-``gains.<key>``: the chosen controller's gains, read from that file and overridable one by
-one. Every value goes through flexlink_control.gains.validate_gains; a bad one stops the
-node at start (exit 2) with a message naming it.
+Parameters (controller_params): ``controller`` (diftc | pdc | bc | ftc), ``xi_d`` (rad; may
+be changed while running, e.g. ``ros2 param set /flexlink/controller xi_d 0.5``),
+``sample_period`` (s, the plant's) and one section of gains per controller,
+``diftc.<key>``, ``pdc.<key>``, ``bc.<key>``, ``ftc.<key>`` (the paper's values); the chosen
+controller's section is used. Every value goes through flexlink_control.gains.validate_gains;
+a bad one stops the node at start (exit 2) with a message naming it.
 
 Event driven (no timer of its own): each sample gets exactly one torque_command and one
 controller_state (when anything subscribes to it) with the sample's stamp. A sample it
@@ -24,10 +24,8 @@ The per-sample work is flexlink_control.step's (no rclpy), which the in-process 
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -36,36 +34,16 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from flexlink_common import topics as tp
-from flexlink_common.liveness import worth_saying
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
+from flexlink_common.timebase import period_to_ns
+from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
 from flexlink_control.factory import make_controller
-from flexlink_control.gains import DEFAULT_GAINS_FILE, load_gains, validate_gains
+from flexlink_control.gains import GAINS, validate_gains
 from flexlink_control.step import Command, ControlStep, check_xi_d
-from flexlink_sim.timebase import period_to_ns
-
-DEFAULTS: dict[str, Any] = {
-    "controller": "diftc",
-    "xi_d": math.pi / 4,
-    "sample_period": 1e-3,
-    "gains_file": "",  # empty: share/flexlink_control/config/gains.yaml
-    "sample_timeout": 0.5,  # s without joint_states before saying they stopped
-    "executor": "events",
-    "cdr": True,  # loop topics as pre-serialized CDR bytes (false: message objects)
-}
-RUNTIME = ("xi_d", "use_sim_time")  # the parameters that may change while running
-
-
-def installed_gains_file() -> Path:
-    """share/flexlink_control/config/gains.yaml of the install (the source tree's if none)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("flexlink_control")) / "config" / "gains.yaml"
-    except Exception:  # not installed (e.g. run from the source tree)
-        return DEFAULT_GAINS_FILE
 
 
 class ControllerNode(Node):
@@ -75,21 +53,12 @@ class ControllerNode(Node):
         publishers itself; no joint_states subscription then."""
         super().__init__("controller", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        name = self._override("controller")
-        path = Path(self._override("gains_file") or installed_gains_file())
-        try:
-            file_gains = load_gains(path)
-        except OSError as e:
-            raise ConfigError(f"parameter gains_file: cannot read {path}: {e}") from None
-        except ValueError as e:
-            raise ConfigError(f"gains file {path}: {e}") from None
-        if name not in file_gains:
-            validate_gains(name, {})  # refuses the unknown name, naming the allowed ones
-        p = read_parameters(self, {**DEFAULTS, "gains": file_gains[name]})
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         self.executor_kind = p["executor"]
         self.wire = tp.Wire(p["cdr"])
+        name = p["controller"]
         try:
-            gains = validate_gains(name, p["gains"])
+            gains = validate_gains(name, p[name] if name in GAINS else {})
             period = float(p["sample_period"])
             self.period_ns = period_to_ns(period, "sample_period")
             self.law = make_controller(name, gains, sample_period=period, xi_d=p["xi_d"])
@@ -98,6 +67,7 @@ class ControllerNode(Node):
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # unusable, and the relay's repeat and restart
+        self.said = CountedLog(self.get_logger())  # logs them (the step counts them)
         self.input: RelayInput[tuple[Any, Any]] = RelayInput(
             self, tp.JOINT_STATES, timeout_ns, self.counts, self.step.reset,
             "the controller starts again from its initial state",
@@ -114,12 +84,9 @@ class ControllerNode(Node):
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         self.get_logger().info(
-            f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s, "
-            f"gains from {path}; waiting for a torque_command subscriber")
+            f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
+            "waiting for a torque_command subscriber")
         when_ready(self, lambda: self.pub_cmd.get_subscription_count() >= 1, self._subscribe)
-
-    def _override(self, key: str) -> Any:
-        return self.get_parameter(key).value if self.has_parameter(key) else DEFAULTS[key]
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.JOINT_STATES, self._on_sample,
@@ -157,11 +124,8 @@ class ControllerNode(Node):
     def answer_msgs(self, cmd: Command) -> tuple[Any, Any]:
         """torque_command and controller_state of one answer; a refusal is logged."""
         if cmd.refused:
-            n = self.counts["unusable"]
-            if worth_saying(n):
-                self.get_logger().warning(
-                    f"unusable sample at t={cmd.t_ns} ns answered with zero torque: "
-                    f"{cmd.refused} (#{n})")
+            self.said.warn("unusable", f"unusable sample at t={cmd.t_ns} ns answered with "
+                           f"zero torque: {cmd.refused}")
         w = self.wire
         state = None if cmd.state is None else w.named_values(cmd.t_ns, cmd.state)
         return w.torque(cmd.t_ns, cmd.u), state

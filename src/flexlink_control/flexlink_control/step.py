@@ -16,8 +16,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from flexlink_common.timebase import seconds
 from flexlink_control.base import Controller, Sample
-from flexlink_sim.timebase import seconds
 
 
 @dataclass(frozen=True)

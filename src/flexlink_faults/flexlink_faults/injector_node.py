@@ -28,10 +28,8 @@ flexlink_faults.step's (no rclpy), which the in-process loop calls too.
 
 from __future__ import annotations
 
-import inspect
 import sys
 from collections.abc import Callable
-from dataclasses import asdict
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -40,73 +38,24 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from flexlink_common import topics as tp
-from flexlink_common.liveness import worth_saying
+from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
-from flexlink_faults.deadzone import DeadZone
-from flexlink_faults.injector import load_injector_config
-from flexlink_faults.schedules import PaperFaults40, RandomRecurringFaults
+from flexlink_common.timebase import period_to_ns
+from flexlink_common.validation import positive
+from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
+from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS
 from flexlink_faults.step import STAGES, ActuatorStep, Applied, switchable
-from flexlink_sim.timebase import period_to_ns
 
-
-def _defaults_of(cls: type, **given: Any) -> dict[str, Any]:
-    """The library's keyword defaults of cls (tuples as lists, None as 0.0), plus ``given``."""
-    out: dict[str, Any] = {}
-    for name, prm in inspect.signature(cls).parameters.items():
-        v = given.get(name, prm.default)
-        if v is inspect.Parameter.empty:
-            raise KeyError(name)
-        out[name] = list(v) if isinstance(v, tuple) else (0.0 if v is None else v)
-    return out
-
-
-DEFAULTS: dict[str, Any] = {
-    "config_file": "",
-    "deadzone": {"enabled": True, **asdict(DeadZone())},
-    "faults": {
-        "enabled": True,
-        "kind": "paper40",
-        "paper40": _defaults_of(PaperFaults40),
-        "intervals": {"t_s": [1.0], "t_e": [2.0], "phi": [0.5], "bias": [0.0]},
-        "random": _defaults_of(RandomRecurringFaults, seed=0, horizon=10.0),
-        "stuck": {"t_s": [1.0], "t_e": [2.0]},
-    },
-    "command_timeout": 0.5,  # s without torque_command before saying they stopped
-    "executor": "events",
-    "cdr": True,  # loop topics as pre-serialized CDR bytes (false: message objects)
-}
 RUNTIME_SWITCHES = tuple(f"{stage}.enabled" for stage in STAGES)  # settable while running
 
 
-def library_config(p: dict[str, Any]) -> dict[str, Any]:
-    """The node's parameters as make_injector's mapping."""
-    f = p["faults"]
-    kind = f["kind"]
-    sched: dict[str, Any] = {"enabled": f["enabled"], "kind": kind}
-    if kind == "paper40":
-        sched.update(f["paper40"])
-        sched["horizon"] = sched["horizon"] or None
-    elif kind == "intervals":
-        iv = f["intervals"]
-        n = {len(iv[k]) for k in ("t_s", "t_e", "phi", "bias")}
-        if len(n) != 1:
-            raise ConfigError("parameters faults.intervals.{t_s, t_e, phi, bias} must be lists "
-                              f"of one length, got lengths {[len(iv[k]) for k in iv]}")
-        sched["intervals"] = [
-            {"t_s": s, "t_e": e, "phi": phi, "bias": {"kind": "constant", "value": b}}
-            for s, e, phi, b in zip(iv["t_s"], iv["t_e"], iv["phi"], iv["bias"], strict=True)]
-    elif kind == "random":
-        sched.update(f["random"])
-    elif kind == "stuck":
-        st = f["stuck"]
-        if len(st["t_s"]) != len(st["t_e"]):
-            raise ConfigError("parameters faults.stuck.t_s and faults.stuck.t_e must have one "
-                              f"length, got {len(st['t_s'])} and {len(st['t_e'])}")
-        sched["intervals"] = [[s, e] for s, e in zip(st["t_s"], st["t_e"], strict=True)]
-    return {"deadzone": dict(p["deadzone"]), "faults": sched}
+def fault_values(a: Applied) -> dict[str, float]:
+    """fault_state's (name, value) pairs of one answer (its fault must be set)."""
+    assert a.fault is not None
+    return tp.fault_state_values(a.fault.fraction, a.fault.phi, a.fault.U_f, a.U)
 
 
 class InjectorNode(Node):
@@ -116,25 +65,20 @@ class InjectorNode(Node):
         publishers itself; no torque_command subscription then."""
         super().__init__("injector", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
         self.executor_kind = p["executor"]
         self.wire = tp.Wire(p["cdr"])
         try:
-            if p["config_file"]:
-                config = load_injector_config(p["config_file"])
-                source = p["config_file"]
-            else:
-                config = library_config(p)
-                source = "parameters"
-            self.step: ActuatorStep = switchable(config)
+            self.step: ActuatorStep = switchable(
+                {k: p[k] for k in INJECTOR_DEFAULTS},
+                positive("parameter", "sample_period", p["sample_period"]))
             self.injector = self.step.injector
-            timeout_ns = period_to_ns(float(p["command_timeout"]), "command_timeout")
-        except OSError as e:
-            raise ConfigError(f"parameter config_file: cannot read {p['config_file']}: {e}"
-                              ) from None
+            timeout_ns = period_to_ns(positive("parameter", "command_timeout",
+                                               p["command_timeout"]), "command_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # nonfinite, layout, and the relay's repeat, restart
+        self.said = CountedLog(self.get_logger())  # logs them (the step counts them)
         self.input: RelayInput[tuple[Any, Any]] = RelayInput(
             self, tp.TORQUE_COMMAND, timeout_ns, self.counts, self.step.reset,
             "the schedule starts again", lambda answer: self._publish(*answer))
@@ -149,7 +93,7 @@ class InjectorNode(Node):
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
-        self.get_logger().info(f"injector from {source}: {self.injector!r}; waiting for a "
+        self.get_logger().info(f"injector {self.injector!r}; waiting for a "
                                "torque_applied subscriber")
         when_ready(self, lambda: self.pub_applied.get_subscription_count() >= 1,
                    self._subscribe)
@@ -186,11 +130,9 @@ class InjectorNode(Node):
     def answer_msgs(self, a: Applied) -> tuple[Any, Any]:
         """torque_applied and fault_state of one answer; a refusal is logged."""
         if a.refused:
-            n = self.counts[a.kind]
-            if worth_saying(n):
-                self.get_logger().warning(f"{a.refused} (#{n})")
+            self.said.warn(a.kind, a.refused)
         w = self.wire
-        fault = None if a.fault is None else w.named_values(a.t_ns, a.fault)
+        fault = None if a.fault is None else w.named_values(a.t_ns, fault_values(a))
         return w.torque(a.t_ns, a.varpi), fault
 
     def _publish(self, applied: Any, fault: Any) -> None:

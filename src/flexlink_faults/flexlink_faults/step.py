@@ -3,7 +3,10 @@ in-process loop (flexlink_bringup.loop) both call this, so the actuator is appli
 
     a = ActuatorStep(injector)
     out = a.apply(t_ns, u)          # ϖ_k = injector.apply(t_k, u_k); u non-finite → 0 first
-    out.varpi, out.fault            # torque_applied; fault_state values (or None)
+    out.varpi, out.fault            # torque_applied; the FaultState (or None)
+
+(``injector.apply`` holds the command over [t_k, t_k + period): the fault law is decided
+over that hold interval, flexlink_faults.injector's.)
 
 A non-finite command is never passed on: it is replaced by zero and counted
 (``counts["nonfinite"]``); a command whose message had the wrong layout is too
@@ -17,10 +20,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from flexlink_common import topics as tp
-from flexlink_sim.timebase import seconds
-
 from .injector import Injector, make_injector
+from .schedules import FaultState
 
 STAGES = ("deadzone", "faults")
 
@@ -31,12 +32,13 @@ class Applied:
 
     t_ns: int
     varpi: float  # torque_applied
-    fault: Mapping[str, float] | None  # fault_state values; None when not asked for
+    U: float  # the dead-zone's output
+    fault: FaultState | None  # for fault_state; None when not asked for
     refused: str = ""  # why the command was replaced by zero ("" when it was used)
     kind: str = ""  # the count it went to: "nonfinite" or "layout"
 
 
-def switchable(config: Mapping) -> ActuatorStep:
+def switchable(config: Mapping, period: float = 1e-3) -> ActuatorStep:
     """make_injector(config) with both stages built (so either can be switched on while
     running), then each switched as the config's ``enabled`` says."""
     full = {k: dict(v) if isinstance(v, Mapping) else v for k, v in config.items()}
@@ -47,10 +49,10 @@ def switchable(config: Mapping) -> ActuatorStep:
             break  # make_injector refuses it, naming it
         wanted[stage] = section.get("enabled", True)
         section["enabled"] = True
-    step = ActuatorStep(make_injector(full))
+    step = ActuatorStep(make_injector(full, period))
     for stage, on in wanted.items():
         if not isinstance(on, bool):
-            make_injector(config)  # refuses it, with the library's message
+            make_injector(config, period)  # refuses it, with the library's message
         step.set_enabled(stage, on)
     return step
 
@@ -62,7 +64,7 @@ class ActuatorStep:
         self.injector = injector
         self.counts: dict[str, int] = {"nonfinite": 0, "layout": 0}
         # the configured stages, kept while switched off
-        self._stages = {"deadzone": injector.deadzone, "faults": injector.schedule}
+        self._deadzone, self._schedule = injector.deadzone, injector.schedule
 
     def apply(self, t_ns: int, u: float, want_fault: bool = True, refused: str = "",
               kind: str = "") -> Applied:
@@ -71,10 +73,8 @@ class ActuatorStep:
             self.counts["nonfinite"] += 1
             refused = f"non-finite torque_command {u!r} at t={t_ns} ns: zero command instead"
             u, kind = 0.0, "nonfinite"
-        a = self.injector.apply(seconds(t_ns), u)
-        fault = (tp.fault_state_values(a.fault.active, a.fault.phi, a.fault.U_f, a.U)
-                 if want_fault else None)
-        return Applied(t_ns, a.varpi, fault, refused, kind)
+        a = self.injector.apply(t_ns, u)
+        return Applied(t_ns, a.varpi, a.U, a.fault if want_fault else None, refused, kind)
 
     def refuse_layout(self, t_ns: int, why: str, want_fault: bool = True) -> Applied:
         """A command message with the wrong layout: applied as a zero command, counted."""
@@ -88,11 +88,10 @@ class ActuatorStep:
             raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
         if not isinstance(on, bool):
             raise ValueError(f"{stage}.enabled must be true or false, got {on!r}")
-        part = self._stages[stage] if on else None
         if stage == "deadzone":
-            self.injector.deadzone = part
+            self.injector.deadzone = self._deadzone if on else None
         else:
-            self.injector.schedule = part
+            self.injector.schedule = self._schedule if on else None
 
     def enabled(self, stage: str) -> bool:
         part = self.injector.deadzone if stage == "deadzone" else self.injector.schedule
