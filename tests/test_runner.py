@@ -148,6 +148,28 @@ def test_launch_file_starts_what_the_runner_starts():
     for s in graph.NODES:  # the files it names are the ones installed
         assert graph.share_file(s.package, "config", s.params_file) is not None
     assert os.access(executable("flexlink_bringup", "composed"), os.X_OK)
+    # layout:=loop starts the installed in-process loop instead of the three nodes
+    text = path.read_text()
+    assert '"flexlink_bringup", "loop"' in text and text.count("UnlessCondition(in_loop)") == 3
+    assert os.access(executable("flexlink_bringup", "loop"), os.X_OK)
+
+
+def test_run_graph_starts_the_in_process_loop(tmp_path):
+    """run_graph --loop: one process, the loop; lockstep as the offline study."""
+    samples = tmp_path / "samples.npz"
+    with allocate_domain() as domain:
+        code, out = runner(domain, "--loop", "--mode", "lockstep", "--duration", "0.5",
+                           "--samples-file", str(samples))
+    assert code == 0, out
+    assert "graph: exit 0" in out and "in-process loop" in out
+    d = np.load(samples)
+    ref = run(Scenario(controller="diftc", duration=0.5))
+    assert np.array_equal(d["xi"], ref.xi) and np.array_equal(d["varpi"], ref.varpi)
+    a = run_graph.parse_args(["--loop", "--priority", "30", "--busy-wait-us", "200"])
+    argv = run_graph.loop_argv(a)
+    assert argv[argv.index("--priority") + 1] == "30" and "--busy-wait-us" in argv
+    with pytest.raises(SystemExit):
+        run_graph.parse_args(["--loop", "--composed"])
 
 
 def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):

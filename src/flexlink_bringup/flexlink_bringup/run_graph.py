@@ -72,6 +72,14 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                    "driver_fake.yaml for the fake card)")
     p.add_argument("--composed", action="store_true",
                    help="the three nodes in one process (flexlink_bringup composed)")
+    p.add_argument("--loop", action="store_true",
+                   help="the in-process control loop (flexlink_bringup loop): one process, "
+                   "one real-time thread doing read -> controller -> injector -> write, the "
+                   "same nodes, parameters and topics; with --plant driver, the layout "
+                   "recommended for the rig (docs/hardware.md)")
+    p.add_argument("--busy-wait-us", type=float, default=0.0,
+                   help="µs at the end of each period the tick spins instead of sleeping "
+                   "(the plant's busy_wait, or the loop's; e.g. 200)")
     p.add_argument("--record", metavar="PATH", help="record the run with flexlink_record's "
                    "recorder (--output PATH); started first, stopped last")
     p.add_argument("--log-dir", type=Path, help="also write each node's output to DIR/NODE.log")
@@ -93,6 +101,10 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                 "not wait for the graph)")
     if a.plant == "driver" and a.composed:
         p.error("--plant driver cannot be --composed: the driver keeps a process of its own")
+    if a.composed and a.loop:
+        p.error("--composed and --loop are two different layouts: choose one")
+    if not 0 <= a.busy_wait_us < 1000:
+        p.error(f"--busy-wait-us must be in [0, 1000), got {a.busy_wait_us}")
     return a
 
 
@@ -199,6 +211,8 @@ def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespac
                          2 if a.record else 1,  # with --record: the recorder too
                          a.plant)
     argv = [str(exe), *ros_args(spec, a.mode, params_file, params)]
+    if spec.name == "plant" and a.plant == "sim" and a.busy_wait_us:
+        argv += ["-p", f"busy_wait:={a.busy_wait_us * 1e-6!r}"]
     for assignment in cli_params(spec, a.param):
         argv += ["-p", assignment]
     return argv
@@ -239,6 +253,8 @@ def plan(a: argparse.Namespace) -> list[tuple[str, list[str]]]:
         out.append(("recorder", [str(exe), "--output", str(a.record)]))
     if a.composed:
         return out + [("graph", composed_argv(a))]
+    if a.loop:
+        return out + [("graph", loop_argv(a))]
     for spec in nodes(a.plant):
         exe = find_executable(spec.package, spec.executable)
         if exe is None:
@@ -253,20 +269,33 @@ def plan(a: argparse.Namespace) -> list[tuple[str, list[str]]]:
     return out
 
 
-def composed_argv(a: argparse.Namespace) -> list[str]:
-    exe = find_executable("flexlink_bringup", "composed")
+def composed_argv(a: argparse.Namespace, executable: str = "composed") -> list[str]:
+    exe = find_executable("flexlink_bringup", executable)
     if exe is None:
-        raise SystemExit(_usage("flexlink_bringup composed is not installed"))
+        raise SystemExit(_usage(f"flexlink_bringup {executable} is not installed"))
     argv = [str(exe), "--mode", a.mode, "--duration", str(a.duration),
             "--min-subscribers", "2" if a.record else "1"]
     if a.controller:
         argv += ["--controller", a.controller]
     if a.samples_file:
         argv += ["--samples-file", str(Path(a.samples_file).resolve())]
+    if executable == "composed" and a.busy_wait_us:
+        argv += ["--param", f"plant:busy_wait:={a.busy_wait_us * 1e-6!r}"]
     for item in a.param:
         argv += ["--param", item]
     for item in a.params_file:
         argv += ["--params-file", item]
+    return argv
+
+
+def loop_argv(a: argparse.Namespace) -> list[str]:
+    """The in-process loop: composed's options, and the loop's own (its tick thread and the
+    threads around it get SCHED_FIFO from the loop itself, in its order)."""
+    argv = composed_argv(a, "loop") + ["--plant", a.plant]
+    if a.priority:
+        argv += ["--priority", str(a.priority)]
+    if a.busy_wait_us:
+        argv += ["--busy-wait-us", str(a.busy_wait_us)]
     return argv
 
 
@@ -299,7 +328,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for name, cmd in procs:
             try:
-                children.append(Child(name, cmd, env, a.log_dir, not a.quiet, a.priority))
+                # the loop sets its own threads' priorities (tick above publisher above
+                # executor); every other process runs wholly under SCHED_FIFO
+                prio = 0 if a.loop and name == "graph" else a.priority
+                children.append(Child(name, cmd, env, a.log_dir, not a.quiet, prio))
             except (OSError, subprocess.SubprocessError) as e:
                 reason, failed = f"cannot start {name} (--priority {a.priority}?): {e}", True
                 break
