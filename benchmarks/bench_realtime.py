@@ -26,7 +26,7 @@ ended).
 
     . scripts/env.sh && python benchmarks/bench_realtime.py [--duration 60]
         [--lockstep-duration 10] [--priority 30] [--busy-wait-us 200]
-        [--layouts baseline three_process in_process timer]
+        [--layouts baseline three_process in_process timer] [cdr_only cdr_fifo]
 
 Goals (issue 9, this 2-core machine): in_process on_time >= 0.9999, p99 < 200 µs,
 lockstep >= 20x; three_process on_time >= 0.99, p99 < 1 ms, lockstep >= 2x.
@@ -55,6 +55,12 @@ from flexlink_bringup import graph  # noqa: E402
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 LAYOUTS = ("baseline", "three_process", "in_process", "timer")
+STEPS = ("cdr_only", "cdr_fifo")
+"""Three processes with one choice at a time (--layouts ... cdr_only cdr_fifo): pre-serialized
+CDR and raw subscriptions alone; then with SCHED_FIFO; three_process adds the busy-wait."""
+THREE = {"baseline": (False, False, False), "cdr_only": (True, False, False),
+         "cdr_fifo": (True, True, False), "three_process": (True, True, True)}
+"""(cdr, SCHED_FIFO, busy-wait) of each three-process layout."""
 FAST = ("joint_states", "torque_command", "torque_applied", "controller_state", "fault_state")
 PERIOD_NS = 1_000_000
 
@@ -98,16 +104,17 @@ def start_layout(layout: str, mode: str, duration: float, domain: int, tmp: Path
                 "--busy-wait-us", str(busy_us)]
         return {"loop": NodeProcess("flexlink_bringup", "loop", args, domain, tmp,
                                     tag=f"{layout}-{mode}")}
-    cheap = layout == "three_process"
+    cdr, fifo_on, busy_on = THREE[layout]
     procs = {}
     for name in ("injector", "controller", "plant"):
         s = graph.spec(name)
-        params: dict[str, object] = {"cdr": cheap}
+        params: dict[str, object] = {"cdr": cdr}
         if name == "plant":
             params.update(duration=duration, samples_file=str(samples),
                           min_subscribers=min_subs)
-            if cheap:
+            if busy_on:
                 params["busy_wait"] = busy_us * 1e-6
+            if fifo_on:
                 params["realtime_priority"] = priority
         procs[name] = NodeProcess(s.package, s.executable, graph.ros_args(s, mode,
                                   params=params), domain, tmp, tag=f"{layout}-{mode}-{name}")
@@ -131,11 +138,12 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
             procs.update(start_layout(layout, mode, duration, domain, tmp, samples, priority,
                                       busy_us, 2 if record else 1))
             main = procs.get("plant") or procs["loop"]
-            if layout == "three_process":
+            three_fifo = THREE.get(layout, (0, 0, 0))[1]
+            if three_fifo:
                 fifo(procs, priority)
             if not main.wait_for_output("sample 0 goes out", 120):
                 raise RuntimeError(f"{layout} did not start:\n" + main.output())
-            if layout == "three_process":
+            if three_fifo:
                 fifo(procs, priority)  # the threads started since
             t0 = time.monotonic()
             cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
@@ -226,7 +234,7 @@ def main() -> None:
     ap.add_argument("--priority", type=int, default=30,
                     help="SCHED_FIFO priority for three_process, in_process, timer (0: off)")
     ap.add_argument("--busy-wait-us", type=float, default=200.0)
-    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=list(LAYOUTS))
+    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS + STEPS, default=list(LAYOUTS))
     a = ap.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     result: dict = {"duration_s": a.duration, "priority": a.priority,
@@ -238,10 +246,9 @@ def main() -> None:
             if layout == "timer":
                 r = bare_timer(a.duration, a.priority, a.busy_wait_us)
             else:
-                prio = 0 if layout == "baseline" else a.priority
-                busy = 0.0 if layout == "baseline" else a.busy_wait_us
-                r = run_layout(layout, "realtime", a.duration, Path(tmp), prio, busy, True)
-                if layout != "baseline" and a.lockstep_duration > 0:
+                r = run_layout(layout, "realtime", a.duration, Path(tmp), a.priority,
+                               a.busy_wait_us, True)
+                if layout in ("three_process", "in_process") and a.lockstep_duration > 0:
                     ls = run_layout(layout, "lockstep", a.lockstep_duration, Path(tmp),
                                     0, 0.0, False)
                     r["lockstep_sim_s_per_wall_s"] = round(
