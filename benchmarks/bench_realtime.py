@@ -7,8 +7,9 @@ in this one run:
 * baseline: three processes as they were (rclpy executor, JointState objects, normal
   scheduling, sleeping ticks: ``cdr:=false``, no priority, no busy-wait);
 * three_process: the same three executables as the graph now runs them (pre-serialized
-  CDR on the loop topics, raw subscriptions, SCHED_FIFO --priority where permitted, the
-  plant's tick busy-waiting the last --busy-wait-us of each period);
+  CDR on the loop topics, raw subscriptions, SCHED_FIFO --priority where permitted, as
+  ``run_graph --priority``; no busy-wait: on two cores the plant's spin took the CPU the
+  relays needed, see cdr_fifo_busy);
 * in_process: flexlink_bringup's ``loop`` (one process, one tick thread), same options;
 * timer: a bare thread of this process ticking at 1 kHz with the same priority and
   busy-wait, doing nothing: the machine's own limit, measured in the same run.
@@ -55,11 +56,12 @@ from flexlink_bringup import graph  # noqa: E402
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 LAYOUTS = ("baseline", "three_process", "in_process", "timer")
-STEPS = ("cdr_only", "cdr_fifo")
-"""Three processes with one choice at a time (--layouts ... cdr_only cdr_fifo): pre-serialized
-CDR and raw subscriptions alone; then with SCHED_FIFO; three_process adds the busy-wait."""
+STEPS = ("cdr_only", "cdr_fifo_busy")
+"""Three processes with one choice at a time (--layouts ... cdr_only cdr_fifo_busy):
+pre-serialized CDR and raw subscriptions alone; three_process adds SCHED_FIFO; the last adds
+the plant's busy-wait too (measured, and not kept: README)."""
 THREE = {"baseline": (False, False, False), "cdr_only": (True, False, False),
-         "cdr_fifo": (True, True, False), "three_process": (True, True, True)}
+         "three_process": (True, True, False), "cdr_fifo_busy": (True, True, True)}
 """(cdr, SCHED_FIFO, busy-wait) of each three-process layout."""
 FAST = ("joint_states", "torque_command", "torque_applied", "controller_state", "fault_state")
 PERIOD_NS = 1_000_000
