@@ -43,6 +43,18 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
+def follow(main, procs):
+    """Wait for ``main`` to say "run complete" (or end): (wall s, CPU s of each process
+    over the run)."""
+    t0 = time.monotonic()
+    cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
+    while main.proc.poll() is None and "run complete" not in main.output():
+        time.sleep(0.05)
+    wall = time.monotonic() - t0
+    return wall, {k: cpu_seconds(p.proc.pid) - cpu0[k] for k, p in procs.items()
+                  if p.proc.poll() is None}
+
+
 def start(name, domain, log_dir, mode, priority, **params):
     s = graph.spec(name)
     proc = NodeProcess(s.package, s.executable, graph.ros_args(s, mode, params=params), domain,
@@ -82,13 +94,7 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False):
             plant = procs["plant"]
             if not plant.wait_for_output("graph matched", 120):
                 raise RuntimeError("graph did not start:\n" + plant.output())
-            t0 = time.monotonic()
-            cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
-            while plant.proc.poll() is None and "run complete" not in plant.output():
-                time.sleep(0.05)
-            wall = time.monotonic() - t0
-            cpu = {k: cpu_seconds(p.proc.pid) - cpu0[k] for k, p in procs.items()
-                   if p.proc.poll() is None}
+            wall, cpu = follow(plant, procs)
             plant.proc.wait(60)
             for k in procs:
                 if k != "plant":

@@ -36,7 +36,6 @@ lockstep >= 20x; three_process on_time >= 0.99, p99 < 1 ms, lockstep >= 2x.
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import os
 import sys
@@ -50,11 +49,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_graph import follow  # noqa: E402
 from ros_harness import NodeProcess, allocate_domain  # noqa: E402
 
 from flexlink_bringup import graph  # noqa: E402
 
-CLK_TCK = os.sysconf("SC_CLK_TCK")
 LAYOUTS = ("baseline", "three_process", "in_process", "timer")
 STEPS = ("cdr_only", "cdr_fifo_busy")
 """Three processes with one choice at a time (--layouts ... cdr_only cdr_fifo_busy):
@@ -65,12 +66,6 @@ THREE = {"baseline": (False, False, False), "cdr_only": (True, False, False),
 """(cdr, SCHED_FIFO, busy-wait) of each three-process layout."""
 FAST = ("joint_states", "torque_command", "torque_applied", "controller_state", "fault_state")
 PERIOD_NS = 1_000_000
-
-
-def cpu_seconds(pid: int) -> float:
-    """utime + stime of a process (all its threads), s."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
 def percentiles(x_us: np.ndarray) -> dict[str, float]:
@@ -147,13 +142,7 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
                 raise RuntimeError(f"{layout} did not start:\n" + main.output())
             if three_fifo:
                 fifo(procs, priority)  # the threads started since
-            t0 = time.monotonic()
-            cpu0 = {k: cpu_seconds(p.proc.pid) for k, p in procs.items()}
-            while main.proc.poll() is None and "run complete" not in main.output():
-                time.sleep(0.05)
-            wall = time.monotonic() - t0
-            cpu = {k: cpu_seconds(p.proc.pid) - cpu0[k] for k, p in procs.items()
-                   if p.proc.poll() is None}
+            wall, cpu = follow(main, procs)
             main.proc.wait(60)
             if main.proc.returncode != 0:
                 raise RuntimeError(f"{layout} failed:\n" + main.output())
@@ -196,21 +185,16 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
 # -- the machine's own limit --------------------------------------------------------------
 def bare_timer(duration: float, priority: int, busy_us: float) -> dict:
     """A thread ticking on absolute 1 kHz deadlines (same sleep + spin as the loops)."""
+    from flexlink_common.rt import tune_thread
     from flexlink_sim.plant_node import wait_until
 
     late: list[int] = []
     warn: list[str] = []
 
     def tick() -> None:
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(29, 1, 0, 0, 0)  # PR_SET_TIMERSLACK 1 ns
-        except (OSError, AttributeError):
-            pass
-        if priority > 0:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            except OSError as e:
-                warn.append(f"SCHED_FIFO refused: {e}")
+        refused = tune_thread(priority)  # the loops' own tuning: timer slack, SCHED_FIFO
+        if refused:
+            warn.append(refused)
         busy = round(busy_us * 1e3)
         t0 = time.monotonic_ns()
         for k in range(1, round(duration * 1000) + 1):
