@@ -92,6 +92,11 @@ def test_the_loop_topics_bytes_read_back_as_the_messages_do():
     values = {"u": 1.0, "xi_d": 0.5}
     assert deserialize_message(tp.named_values_bytes(4, values), JointState) == \
         tp.named_values_msg(4, values)
+    nu, c = [0.0, 0.0221, 0.0442], [0.0, 1e-3, -2e-3]
+    assert deserialize_message(tp.profile_bytes(5, nu, c), JointState) == \
+        tp.profile_msg(5, nu, c)
+    with pytest.raises(ValueError):
+        tp.profile_bytes(5, nu, c[:2])
     with pytest.raises(tp.MessageLayoutError, match="exactly one effort"):
         tp.torque_value_of_bytes(tp.joint_states_bytes(s))
     with pytest.raises(tp.MessageLayoutError, match="hub, tip"):

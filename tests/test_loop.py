@@ -17,7 +17,13 @@ import numpy as np
 import pytest
 from probe import Probe
 from ros_harness import NodeProcess, allocate_domain
-from test_nodes_lockstep import DURATION, PERIOD_NS, N, assert_equals_offline
+from test_nodes_lockstep import (
+    DURATION,
+    PERIOD_NS,
+    N,
+    assert_equals_offline,
+    assert_topics_as_offline,
+)
 from test_nodes_lockstep import start as start_node
 
 from flexlink_common import topics as tp
@@ -51,17 +57,7 @@ def test_lockstep_loop_equals_offline_and_publishes_every_sample_once(tmp_path):
     d = np.load(samples)
     ref = assert_equals_offline(d, "diftc")
     assert np.array_equal(d["xi"], ref.xi) and np.array_equal(d["c_l"], ref.c_l)
-    for topic, msgs in seen.items():
-        stamps = [tp.ns_from_stamp(m.header.stamp) for _, m in msgs]
-        assert stamps == list(range(0, N * PERIOD_NS, PERIOD_NS)), topic
-    u = np.array([tp.named_values(m)[1]["u"] for _, m in seen[tp.CONTROLLER_STATE]])
-    U = np.array([tp.named_values(m)[1]["U"] for _, m in seen[tp.FAULT_STATE]])
-    cmd = np.array([tp.torque_value(m)[1] for _, m in seen[tp.TORQUE_COMMAND]])
-    applied = np.array([tp.torque_value(m)[1] for _, m in seen[tp.TORQUE_APPLIED]])
-    assert np.array_equal(u, ref.u) and np.array_equal(cmd, ref.u)
-    assert np.array_equal(U, ref.U) and np.array_equal(applied, ref.varpi)
-    xi = np.array([tp.sensor_sample(m).xi for _, m in seen[tp.JOINT_STATES]])
-    assert np.array_equal(xi, ref.xi)
+    assert_topics_as_offline(seen, ref)
 
 
 def bag_layout(path):

@@ -86,6 +86,13 @@ def test_lockstep_diftc_loses_and_duplicates_nothing(tmp_path):
         probe.wait_until(lambda: all(len(v) >= N for v in seen.values()), 10)
         assert {t: len(v) for t, v in seen.items()} == dict.fromkeys(seen, N)
     ref = assert_equals_offline(d, "diftc")
+    assert_topics_as_offline(seen, ref)
+    xi_d = {tp.named_values(m)[1]["xi_d"] for _, m in seen[tp.CONTROLLER_STATE]}
+    assert xi_d == {math.pi / 4}
+
+
+def assert_topics_as_offline(seen, ref):
+    """Each topic a probe recorded carries every stamp once, with the offline values."""
     for topic, msgs in seen.items():
         stamps = [tp.ns_from_stamp(m.header.stamp) for _, m in msgs]
         assert stamps == list(range(0, N * PERIOD_NS, PERIOD_NS)), topic
@@ -94,8 +101,12 @@ def test_lockstep_diftc_loses_and_duplicates_nothing(tmp_path):
     cmd = np.array([tp.torque_value(m)[1] for _, m in seen[tp.TORQUE_COMMAND]])
     assert np.array_equal(u, ref.u) and np.array_equal(cmd, ref.u)
     assert np.array_equal(U, ref.U)
-    xi_d = {tp.named_values(m)[1]["xi_d"] for _, m in seen[tp.CONTROLLER_STATE]}
-    assert xi_d == {math.pi / 4}
+    if tp.TORQUE_APPLIED in seen:
+        applied = np.array([tp.torque_value(m)[1] for _, m in seen[tp.TORQUE_APPLIED]])
+        assert np.array_equal(applied, ref.varpi)
+    if tp.JOINT_STATES in seen:
+        xi = np.array([tp.sensor_sample(m).xi for _, m in seen[tp.JOINT_STATES]])
+        assert np.array_equal(xi, ref.xi)
 
 
 def run_lockstep_with(procs, tmp_path, domain):

@@ -191,7 +191,7 @@ class Outbox:
             model = pl.plant.model
             nu, values = model.nu, model.profile(x_k)
             if every & 1:
-                pl.pub_profile.publish(tp.profile_msg(t_ns, nu, values))
+                pl.pub_profile.publish(tp.profile_bytes(t_ns, nu, values))
                 n[tp.DEFLECTION_PROFILE] += 1
             if every & 2:
                 pl.pub_shape.publish(tp.link_shape_msg(t_ns, nu, values))

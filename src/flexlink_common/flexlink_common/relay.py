@@ -50,6 +50,18 @@ class RelayInput(Generic[T]):
     def new_count(self) -> int:
         return self.gate.counts[NEW]
 
+    def stamp(self, msg: object, count: str) -> int | None:
+        """The stamp of an incoming message (object or CDR bytes); None, counted in
+        ``counts[count]`` and logged, when it has none to answer (bytes too short)."""
+        from . import topics
+
+        try:
+            return topics.stamp_ns_of(msg)  # type: ignore[arg-type]
+        except topics.MessageLayoutError as e:
+            self.counts[count] = self.counts.get(count, 0) + 1
+            self.node.get_logger().warning(f"{self.topic} ignored: {e}")
+            return None
+
     def admit(self, t_ns: int) -> bool:
         """Note an arrival stamped t_ns; False when it was a repeat, already answered."""
         gap = self.silence.arrived(time.monotonic_ns())

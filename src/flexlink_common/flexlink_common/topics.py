@@ -196,6 +196,7 @@ def is_finite(*values: float) -> bool:
 JOINT_STATES_CDR = cdr.JointStateLayout(HUB_FRAME, ("hub", "tip"), 2, 2, 2)
 TORQUE_CDR = cdr.JointStateLayout(HUB_FRAME, ("hub",), 0, 0, 1)
 _NAMED_CDR: dict[tuple[str, ...], cdr.JointStateLayout] = {}
+_PROFILE_CDR: dict[tuple[float, ...], cdr.JointStateLayout] = {}
 
 
 def joint_states_bytes(s: SensorSample) -> bytes:
@@ -215,6 +216,16 @@ def named_values_bytes(t_ns: int, values: Mapping[str, float]) -> bytes:
     if layout is None:
         layout = _NAMED_CDR[names] = cdr.JointStateLayout(HUB_FRAME, names, len(names), 0, 0)
     return layout.encode(t_ns, tuple(values.values()))
+
+
+def profile_bytes(t_ns: int, nu: Sequence[float], c: Sequence[float]) -> bytes:
+    """profile_msg(t_ns, nu, c), serialized (the names of a grid formatted once)."""
+    key = tuple(map(float, nu))
+    layout = _PROFILE_CDR.get(key)
+    if layout is None:
+        names = tuple(f"{v:.6f}" for v in key)
+        layout = _PROFILE_CDR[key] = cdr.JointStateLayout(HUB_FRAME, names, len(names), 0, 0)
+    return layout.encode(t_ns, c)  # a c of another length raises ValueError
 
 
 def sensor_sample_of_bytes(data: bytes) -> SensorSample:

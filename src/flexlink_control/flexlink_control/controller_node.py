@@ -95,11 +95,8 @@ class ControllerNode(Node):
 
     # -- one sample --------------------------------------------------------------------
     def _on_sample(self, msg: JointState | bytes) -> None:
-        try:
-            t_ns = tp.stamp_ns_of(msg)
-        except tp.MessageLayoutError as e:  # bytes without even a stamp: nothing to answer
-            self.counts["unusable"] += 1
-            self.get_logger().warning(f"joint_states ignored: {e}")
+        t_ns = self.input.stamp(msg, "unusable")
+        if t_ns is None:  # bytes without even a stamp: nothing to answer
             return
         last_ns = self.input.last_ns
         if not self.input.admit(t_ns):

@@ -104,11 +104,8 @@ class InjectorNode(Node):
         self.get_logger().info("torque_applied matched: taking torque_command")
 
     def _on_command(self, msg: JointState | bytes) -> None:
-        try:
-            t_ns = tp.stamp_ns_of(msg)
-        except tp.MessageLayoutError as e:  # bytes without even a stamp: nothing to answer
-            self.counts["layout"] += 1
-            self.get_logger().warning(f"torque_command ignored: {e}")
+        t_ns = self.input.stamp(msg, "layout")
+        if t_ns is None:  # bytes without even a stamp: nothing to answer
             return
         if not self.input.admit(t_ns):
             return
