@@ -142,7 +142,7 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
                 raise RuntimeError(f"{layout} did not start:\n" + main.output())
             if three_fifo:
                 fifo(procs, priority)  # the threads started since
-            wall, cpu = follow(main, procs)
+            wall, cpu = follow(main, {k: p.proc.pid for k, p in procs.items()})
             main.proc.wait(60)
             if main.proc.returncode != 0:
                 raise RuntimeError(f"{layout} failed:\n" + main.output())
