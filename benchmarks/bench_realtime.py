@@ -66,6 +66,7 @@ THREE = {"baseline": (False, False, False), "cdr_only": (True, False, False),
 """(cdr, SCHED_FIFO, busy-wait) of each three-process layout."""
 FAST = ("joint_states", "torque_command", "torque_applied", "controller_state", "fault_state")
 PERIOD_NS = 1_000_000
+RECORDER_BELOW = 3  # the recorder's SCHED_FIFO priority below the loop's (run_graph's too)
 
 
 def percentiles(x_us: np.ndarray) -> dict[str, float]:
@@ -77,15 +78,17 @@ def percentiles(x_us: np.ndarray) -> dict[str, float]:
 
 def fifo(procs: dict[str, NodeProcess], priority: int) -> None:
     """SCHED_FIFO for every thread of the graph's node processes (as run_graph --priority
-    does at exec), where permitted."""
+    does at exec), where permitted; the recorder RECORDER_BELOW lower (run_graph's too): a
+    recorder starved by FIFO loop processes lost half the samples (0.54 recorded, load 7)."""
     if priority <= 0:
         return
     for name, p in procs.items():
-        if name == "recorder":
-            continue
+        prio = max(1, priority - RECORDER_BELOW) if name == "recorder" else priority
+        if name == "loop":
+            continue  # it sets its own threads' priorities
         for tid in os.listdir(f"/proc/{p.proc.pid}/task"):
             try:
-                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(prio))
             except OSError as e:
                 print(f"[bench_realtime] SCHED_FIFO refused for {name}: {e}", flush=True)
                 return
@@ -135,7 +138,7 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
             procs.update(start_layout(layout, mode, duration, domain, tmp, samples, priority,
                                       busy_us, 2 if record else 1))
             main = procs.get("plant") or procs["loop"]
-            three_fifo = THREE.get(layout, (0, 0, 0))[1]
+            three_fifo = THREE.get(layout, (0, 1, 0))[1]  # in_process: the recorder
             if three_fifo:
                 fifo(procs, priority)
             if not main.wait_for_output("sample 0 goes out", 120):

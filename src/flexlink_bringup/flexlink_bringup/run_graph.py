@@ -44,6 +44,7 @@ from .graph import (
     share_file,
 )
 
+RECORDER_BELOW = 3  # with --priority: the recorder's and live view's SCHED_FIFO below it
 EXIT_FAILED = 1
 EXIT_USAGE = 2
 RANGES = ("LOCALHOST", "SUBNET", "SYSTEM_DEFAULT", "OFF")
@@ -371,8 +372,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name, cmd in procs:
             try:
                 # the loop sets its own threads' priorities (tick above publisher above
-                # executor); every other process runs wholly under SCHED_FIFO
-                prio = 0 if a.loop and name == "graph" else a.priority
+                # executor); every other process runs wholly under SCHED_FIFO, the recorder
+                # and the live view below the loop's (a recorder starved by FIFO loop
+                # processes was measured losing half the samples)
+                prio = (0 if a.loop and name == "graph" else
+                        max(1, a.priority - RECORDER_BELOW) if name in ("recorder", "live")
+                        and a.priority else a.priority)
                 children.append(Child(name, cmd, env, a.log_dir, not a.quiet, prio))
             except (OSError, subprocess.SubprocessError) as e:
                 reason, failed = f"cannot start {name} (--priority {a.priority}?): {e}", True
