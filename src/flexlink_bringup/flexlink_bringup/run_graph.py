@@ -12,7 +12,8 @@ Stopping is SIGINT, then a bounded wait (SIGKILL after --stop-timeout). Each nod
 reported; the runner exits 1 if any node failed (non-zero exit, killed, or ended early),
 2 for a bad option.
 
-Discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
+Discovery and every DDS socket stay on this machine (the loopback-only Fast DDS profile of
+flexlink_common.network) unless FLEXLINK_NETWORK=1, a profile of one's own or
 --discovery-range says otherwise; ROS_DOMAIN_ID is --domain-id, else the environment's,
 else 42.
 """
@@ -29,6 +30,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO
+
+from flexlink_common.network import RANGE_VAR, describe, network_env, opted_in
 
 from .graph import (
     DEFAULT_DOMAIN_ID,
@@ -61,7 +64,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID "
                    f"or {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=RANGES, default=None,
-                   help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this machine)")
+                   help="ROS_AUTOMATIC_DISCOVERY_RANGE (default: this machine, docs/network.md)")
     p.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
                    help="one more parameter for a node, e.g. injector:faults.kind:=none")
     p.add_argument("--params-file", action="append", default=[], metavar="NODE:FILE",
@@ -255,7 +258,11 @@ def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespac
 
 def graph_env(a: argparse.Namespace) -> dict[str, str]:
     env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = a.discovery_range or "LOCALHOST"
+    if a.discovery_range:
+        env[RANGE_VAR] = a.discovery_range
+    elif not opted_in(env):
+        env[RANGE_VAR] = "LOCALHOST"
+    network_env(env)  # loopback-only transport unless FLEXLINK_NETWORK or a profile of one's own
     if a.domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(a.domain_id)
     env.setdefault("ROS_DOMAIN_ID", str(DEFAULT_DOMAIN_ID))
@@ -364,7 +371,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     timeout = a.timeout if a.timeout is not None else 60.0 + 20.0 * a.duration
     print(f"[run_graph] {a.mode} graph, duration {a.duration or 'until Ctrl-C'} s, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
-          f"ROS_AUTOMATIC_DISCOVERY_RANGE={env['ROS_AUTOMATIC_DISCOVERY_RANGE']}", flush=True)
+          f"ROS_AUTOMATIC_DISCOVERY_RANGE={env['ROS_AUTOMATIC_DISCOVERY_RANGE']}, "
+          f"DDS {describe(env)}", flush=True)
     children: list[Child] = []
     plant: Child | None = None  # the process whose end is the end of the run
     reason, failed = "", False
