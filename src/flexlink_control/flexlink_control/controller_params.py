@@ -15,6 +15,7 @@ DEFAULTS: dict[str, Any] = {
     "sample_period": 1e-3,
     "sample_timeout": 0.5,
     "executor": "events",
+    "cdr": True,
     **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
 }
 RUNTIME = ("xi_d", "use_sim_time")
@@ -50,6 +51,8 @@ DESCRIPTIONS: dict[str, str] = {
     "sample_period": "s: the plant's period (the adaptive laws' nominal Euler step)",
     "sample_timeout": "s without joint_states before saying they stopped",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+    "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
+           "(flexlink_common.cdr) | false: JointState objects",
     **{f"{name}.{key}": f"{name}: {_GAIN_TEXT[key]}"
        for name, cls in GAINS.items() for key in to_dict(cls())},
 }

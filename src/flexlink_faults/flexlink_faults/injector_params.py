@@ -13,15 +13,17 @@ DEFAULTS: dict[str, Any] = {
     "sample_period": 1e-3,
     "command_timeout": 0.5,
     "executor": "events",
+    "cdr": True,
 }
 
 DESCRIPTIONS: dict[str, str] = {
-    "deadzone.enabled": "apply the dead-zone (5); false with real hardware (it is physical)",
+    "deadzone.enabled": "apply the dead-zone (5); false with real hardware (it is physical); "
+                        "may be switched while running",
     "deadzone.d_r": "dead-zone right slope d_r",
     "deadzone.d_l": "dead-zone left slope d_l",
     "deadzone.rho_r": "N m: dead-zone right breakpoint rho_r > 0",
     "deadzone.rho_l": "N m: dead-zone left breakpoint rho_l < 0",
-    "faults.enabled": "apply the fault schedule (16)",
+    "faults.enabled": "apply the fault schedule (16); may be switched while running",
     "faults.kind": "none | paper40 | intervals | random | stuck: the section below that is used",
     "faults.paper40.phi": "(40): remaining effectiveness phi on (o-1, o), o odd",
     "faults.paper40.amplitude": "(40): N m, bias amplitude of amplitude exp(-rate t)",
@@ -45,6 +47,8 @@ DESCRIPTIONS: dict[str, str] = {
     "sample_period": "s: the plant's period: each command is held, and faulted, over it",
     "command_timeout": "s without torque_command before saying they stopped",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+    "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
+           "(flexlink_common.cdr) | false: JointState objects",
 }
 
 PARAM_FILES = [("injector_node.yaml", "Parameters of the fault-injector node (flexlink_faults "

@@ -23,6 +23,8 @@ DEFAULTS: dict[str, Any] = {
     "realtime_priority": 0,
     "samples_file": "",
     "executor": "events",
+    "busy_wait": 0.0,
+    "cdr": True,
     "plant": asdict(PlantConfig()),  # the library's defaults: the paper's link and grid
 }
 
@@ -39,6 +41,10 @@ DESCRIPTIONS: dict[str, str] = {
     "realtime_priority": "SCHED_FIFO priority of the tick thread, 1..99; 0: normal scheduling",
     "samples_file": ".npz of every sample and the tick timing, written at the end; '': none",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+    "busy_wait": "s at the end of each period spun instead of slept (realtime; e.g. 2e-4: "
+                 "the tick then wakes within µs of its deadline, at that much CPU)",
+    "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
+           "(flexlink_common.cdr) | false: JointState objects",
     "plant.link.EI": "N m^2: bending stiffness EI of (1)",
     "plant.link.T": "N: axial tension T",
     "plant.link.l": "m: link length l",
