@@ -30,6 +30,13 @@ if command -v npm >/dev/null 2>&1; then
 else
   echo "[setup] npm not found: the Foxglove live-view tests will fail (install Node.js 20)" >&2
 fi
+# a version change leaves the old egg-info beside the new one in install/ (colcon never
+# removes it), and the old entry points shadow the new: start the workspace afresh then
+versions="$(cat src/*/package.xml | grep -o '<version>[^<]*</version>' | sha256sum | cut -d' ' -f1)"
+if [ -f ros2_ws/.flexlink-versions ] && [ "$(cat ros2_ws/.flexlink-versions)" != "$versions" ]; then
+  echo "[setup] package versions changed: removing ros2_ws/build and ros2_ws/install"
+  rm -rf ros2_ws/build ros2_ws/install
+fi
 echo "[setup] colcon build"
 # shellcheck disable=SC1091
 . .venv/bin/activate
@@ -39,4 +46,5 @@ colcon --log-base log build --base-paths ../src --build-base build --install-bas
   cat /tmp/flexlink-colcon.$$.log; rm -f /tmp/flexlink-colcon.$$.log
   echo "[setup] colcon build failed" >&2; exit 1; }
 rm -f /tmp/flexlink-colcon.$$.log
+echo "$versions" > "$root/ros2_ws/.flexlink-versions"
 echo "[setup] done: $(ls install | grep -c flexlink) packages in ros2_ws/install"
