@@ -7,8 +7,8 @@ import pytest
 import yaml
 from ros_harness import share
 
-from flexlink_bringup.composed import file_parameters
 from flexlink_common.param_file import check_described, flatten, render
+from flexlink_common.ros_args import load_params_file, node_parameters
 from flexlink_control import controller_params
 from flexlink_faults import injector_params
 from flexlink_faults.injector import make_injector
@@ -27,7 +27,7 @@ NODES = [
 
 @pytest.mark.parametrize("package, module", NODES, ids=[n[0] for n in NODES])
 def test_installed_parameter_files_are_the_code_defaults(package, module):
-    for name, _title, defaults, descriptions in module.PARAM_FILES:
+    for name, _title, defaults, descriptions, *_ in module.PARAM_FILES:
         doc = yaml.safe_load(share(package, "config", name).read_text())
         assert flatten(doc["/**"]["ros__parameters"]) == flatten(defaults), name
         check_described(defaults, descriptions)
@@ -76,5 +76,7 @@ def test_composed_reads_the_node_sections_of_a_parameter_file(tmp_path):
     f.write_text("/**:\n  ros__parameters:\n    a: 1\n    b: {c: 2}\n"
                  "/**/plant:\n  ros__parameters:\n    a: 3\n"
                  "controller:\n  ros__parameters:\n    a: 4\n")
-    assert file_parameters(f, "plant") == {"a": 3, "b.c": 2}
-    assert file_parameters(f, "controller") == {"a": 4, "b.c": 2}
+    doc = load_params_file(f)
+    assert node_parameters(doc, "plant", "flexlink") == {"a": 3, "b.c": 2}
+    assert node_parameters(doc, "controller", "flexlink") == {"a": 4, "b.c": 2}
+    assert node_parameters(doc, "injector", "flexlink") == {"a": 1, "b.c": 2}

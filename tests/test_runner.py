@@ -118,7 +118,9 @@ def test_discovery_stays_local_unless_asked(monkeypatch):
 
 def test_bad_runner_options_are_refused():
     for args in (["--param", "nobody:x:=1"], ["--param", "plant:x=1"],
-                 ["--params-file", "plant"]):
+                 ["--params-file", "plant"], ["--duration", "nan"], ["--duration", "-1"],
+                 ["--plant", "driver"], ["--layout", "composed", "--plant", "driver",
+                                         "--mode", "realtime"]):
         with pytest.raises(SystemExit) as e:
             run_graph.plan(run_graph.parse_args(args))
         assert e.value.code == 2, args
@@ -163,7 +165,7 @@ def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):
     assert "plant: exit 0" in out and "injector: exit 0 after SIGINT" in out
     assert "fake" in (tmp_path / "plant.log").read_text().lower()
     a = run_graph.parse_args(["--plant", "driver", "--mode", "realtime"])
-    inj = run_graph.node_params(graph.spec("injector"), 1.0, plant=a.plant)
+    inj = graph.run_parameters(graph.spec("injector"), a.run)
     assert inj["deadzone.enabled"] is False
     for bad in (["--plant", "driver"], ["--plant", "driver", "--mode", "realtime",
                                         "--composed"]):

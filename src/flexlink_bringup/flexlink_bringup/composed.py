@@ -17,61 +17,45 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
+from collections.abc import Callable, Sequence
 from typing import Any
 
-import yaml
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes
-from flexlink_common.param_file import flatten
+from flexlink_common.ros_args import ArgumentError, load_params_file, node_parameters, parse_yaml
 
-from .graph import MODES, NODES, NodeSpec, mode_parameters, share_file
-from .run_graph import cli_params, node_params
+from . import graph
+from .graph import COMPOSED_OPTIONS, NodeConfig, OptionError, RunOptions
 
 
-def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+def parse_args(argv: Sequence[str]) -> RunOptions:
+    """The run's options (flexlink_bringup.graph), as run_graph passes them."""
     p = argparse.ArgumentParser(prog="composed", description=__doc__.split("\n\n")[0])
-    p.add_argument("--mode", choices=MODES, default="lockstep")
-    p.add_argument("--duration", type=float, default=10.0)
-    p.add_argument("--controller")
-    p.add_argument("--samples-file")
-    p.add_argument("--min-subscribers", type=int, default=1)
-    p.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE")
-    p.add_argument("--params-file", action="append", default=[], metavar="NODE:FILE")
-    return p.parse_args(list(argv))
-
-
-def file_parameters(path: Path, node: str) -> dict[str, Any]:
-    """The ros__parameters of a ROS parameter file that apply to node (flattened)."""
+    graph.add_arguments(p, COMPOSED_OPTIONS)
+    a = p.parse_args(list(argv))
+    a.layout = "composed"
     try:
-        with open(path, encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh) or {}
-    except (OSError, yaml.YAMLError) as e:
-        raise ConfigError(f"parameter file {path}: {e}") from None
-    out: dict[str, Any] = {}
-    for key in ("/**", f"/**/{node}", node, f"/flexlink/{node}"):
-        section = doc.get(key) if isinstance(doc, Mapping) else None
-        if isinstance(section, Mapping):
-            out.update(flatten(section.get("ros__parameters") or {}))
-    return out
+        return graph.options_from_arguments(a)
+    except OptionError as e:
+        p.error(str(e))
+        raise
 
 
-def overrides(spec: NodeSpec, a: argparse.Namespace) -> list[Parameter]:
-    files = dict(item.partition(":")[::2] for item in a.params_file)
-    path = Path(files[spec.name]) if spec.name in files else share_file(
-        spec.package, "config", spec.params_file)
-    if path is None:
-        raise ConfigError(f"parameter file of {spec.name} not installed: {spec.params_file}")
-    values = file_parameters(path, spec.name)
-    values.update(mode_parameters(spec, a.mode))
-    values.update(node_params(spec, a.duration, a.samples_file, a.controller,
-                              a.min_subscribers))
-    for assignment in cli_params(spec, a.param):
-        name, _, text = assignment.partition(":=")
-        values[name] = yaml.safe_load(text)
+def overrides(config: NodeConfig) -> list[Parameter]:
+    """The node's file, then the run's parameters, then the user's (as rcl would order
+    ``--params-file FILE -p ...``)."""
+    s = config.spec
+    try:
+        values: dict[str, Any] = node_parameters(load_params_file(config.params_file), s.node,
+                                                 graph.NAMESPACE)
+        values.update(config.parameters)
+        for assignment in config.assignments:
+            name, _, text = assignment.partition(":=")
+            values[name] = parse_yaml(text, f"param {s.name}:{assignment}")
+    except ArgumentError as e:
+        raise ConfigError(str(e)) from None
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
@@ -84,15 +68,16 @@ def node_classes() -> dict[str, Callable[..., Node]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    a = parse_args(sys.argv[1:] if argv is None else argv)
+    options = parse_args(sys.argv[1:] if argv is None else argv)
     classes = node_classes()
     try:
-        params = {s.name: overrides(s, a) for s in NODES}
-    except (ConfigError, ValueError, TypeError) as e:
+        configs = graph.node_configs(options)
+        params = {c.spec.name: overrides(c) for c in configs}
+    except (ConfigError, OptionError, ValueError, TypeError) as e:
         print(f"[composed] configuration error: {e}", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     # the plant first: its executor kind is the process's, its done future ends it
-    order = sorted(NODES, key=lambda s: s.name != "plant")
+    order = sorted((c.spec for c in configs), key=lambda s: s.name != "plant")
     makers = [lambda s=s: classes[s.name](parameter_overrides=params[s.name],
                                           use_global_arguments=False) for s in order]
     return run_nodes(makers, ["composed"], on_shutdown=lambda n: n.finish_run())

@@ -29,18 +29,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO
 
-from .graph import (
-    DEFAULT_DOMAIN_ID,
-    MODES,
-    NODES,
-    PLANTS,
-    RECORDER,
-    NodeSpec,
-    find_executable,
-    nodes,
-    ros_args,
-    share_file,
-)
+from . import graph
+from .graph import DEFAULT_DOMAIN_ID, OptionError, Process, RunOptions, find_executable
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -48,60 +38,42 @@ RANGES = ("LOCALHOST", "SUBNET", "SYSTEM_DEFAULT", "OFF")
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """The runner's flags: the run's options (flexlink_bringup.graph.OPTIONS) and its own."""
     p = argparse.ArgumentParser(prog="run_graph", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=__doc__.split("\n\n", 1)[1])
-    p.add_argument("--mode", choices=MODES, default="lockstep")
-    p.add_argument("--duration", type=float, default=10.0,
-                   help="s of sample time; 0: until Ctrl-C (default 10, the paper's run)")
-    p.add_argument("--controller", help="diftc | pdc | bc | ftc (default: controller.yaml's)")
+    graph.add_arguments(p)
+    p.add_argument("--composed", action="store_true", help="the same as --layout composed")
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID "
                    f"or {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=RANGES, default=None,
                    help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this machine)")
-    p.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
-                   help="one more parameter for a node, e.g. injector:faults.kind:=none")
-    p.add_argument("--params-file", action="append", default=[], metavar="NODE:FILE",
-                   help="a node's parameter file instead of the shipped one")
-    p.add_argument("--samples-file", help="the plant writes every sample to this .npz")
-    p.add_argument("--plant", choices=PLANTS, default="sim",
-                   help="sim: the simulated link (flexlink_sim plant); driver: the real rig "
-                   "(flexlink_hardware driver, real time only; the injector's dead-zone is "
-                   "switched off, the rig's is physical). Its parameters: --param plant:..., "
-                   "--params-file plant:FILE (e.g. share/flexlink_hardware/config/"
-                   "driver_fake.yaml for the fake card)")
-    p.add_argument("--composed", action="store_true",
-                   help="the three nodes in one process (flexlink_bringup composed)")
-    p.add_argument("--record", metavar="PATH", help="record the run with flexlink_record's "
-                   "recorder (--output PATH); started first, stopped last")
     p.add_argument("--log-dir", type=Path, help="also write each node's output to DIR/NODE.log")
     p.add_argument("--timeout", type=float, help="s of wall time before the run is called "
                    "failed (default: 60 + 20 x duration)")
-    p.add_argument("--stop-timeout", type=float, default=10.0,
-                   help="s each node gets to end after SIGINT before SIGKILL (default 10)")
     p.add_argument("--priority", type=int, default=0,
                    help="run every process under SCHED_FIFO with this priority (1-99; needs "
                    "root or CAP_SYS_NICE; default 0: normal scheduling)")
     p.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     a = p.parse_args(list(argv))
-    if a.duration < 0:
-        p.error(f"--duration must be >= 0, got {a.duration}")
+    if a.composed:
+        a.layout = "composed"
     if not 0 <= a.priority <= 99:
         p.error(f"--priority must be in 0..99, got {a.priority}")
-    if a.plant == "driver" and a.mode == "lockstep":
-        p.error("--plant driver runs in real time only: add --mode realtime (hardware does "
-                "not wait for the graph)")
-    if a.plant == "driver" and a.composed:
-        p.error("--plant driver cannot be --composed: the driver keeps a process of its own")
+    try:
+        a.run = graph.options_from_arguments(a)
+    except OptionError as e:
+        p.error(str(e))
     return a
 
 
 class Child:
     """One node process; its output echoed with a [name] prefix and kept in a log file."""
 
-    def __init__(self, name: str, argv: list[str], env: dict[str, str], log_dir: Path | None,
-                 echo: bool, priority: int = 0) -> None:
-        self.name = name
+    def __init__(self, process: Process, argv: list[str], env: dict[str, str],
+                 log_dir: Path | None, echo: bool, priority: int = 0) -> None:
+        self.process = process
+        self.name = name = process.name
         self.argv = argv
         self.stopped = False
         self.killed = False
@@ -147,20 +119,10 @@ class Child:
             self.log.close()
         return self.proc.returncode
 
-    def verdict(self, may_end: bool) -> tuple[bool, str]:
-        """(ok, how it ended) once it has ended."""
-        code = self.proc.returncode
-        if self.killed:
-            return False, f"killed after no exit within the stop timeout (code {code})"
-        if code is None:
-            return False, "still running"
-        if code < 0:
-            return False, f"ended by signal {signal.Signals(-code).name}"
-        if code != 0:
-            return False, f"exit {code}"
-        if not self.stopped and not may_end:
-            return False, "exit 0 before it was asked to stop"
-        return True, "exit 0" + (" after SIGINT" if self.stopped else "")
+    def verdict(self, run: RunOptions) -> graph.Verdict:
+        """How it ended, once it has ended (flexlink_bringup.graph.exit_verdict)."""
+        return graph.exit_verdict(self.process, self.proc.returncode, self.stopped, run,
+                                  self.killed)
 
 
 def _fifo(priority: int) -> Callable[[], None]:
@@ -168,40 +130,6 @@ def _fifo(priority: int) -> Callable[[], None]:
     def set_policy() -> None:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     return set_policy
-
-
-def node_params(spec: NodeSpec, duration: float, samples_file: str | None = None,
-                controller: str | None = None, min_subscribers: int = 1,
-                plant: str = "sim") -> dict[str, object]:
-    """The parameters a run sets on a node beyond its file and its time mode."""
-    params: dict[str, object] = {}
-    if spec.name == "plant":
-        params["duration"] = float(duration)
-        if samples_file:
-            params["samples_file"] = str(Path(samples_file).resolve())
-        if min_subscribers != 1:
-            params["min_subscribers"] = min_subscribers
-    if spec.name == "controller" and controller:
-        params["controller"] = controller
-    if spec.name == "injector" and plant == "driver":
-        params["deadzone.enabled"] = False  # the rig's dead-zone is physical
-    return params
-
-
-def cli_params(spec: NodeSpec, items: Sequence[str]) -> list[str]:
-    """The NAME:=VALUE of every --param NODE:NAME:=VALUE for this node."""
-    return [item.partition(":")[2] for item in items if item.partition(":")[0] == spec.name]
-
-
-def node_argv(spec: NodeSpec, exe: Path, params_file: Path, a: argparse.Namespace
-              ) -> list[str]:
-    params = node_params(spec, a.duration, a.samples_file, a.controller,
-                         2 if a.record else 1,  # with --record: the recorder too
-                         a.plant)
-    argv = [str(exe), *ros_args(spec, a.mode, params_file, params)]
-    for assignment in cli_params(spec, a.param):
-        argv += ["-p", assignment]
-    return argv
 
 
 def graph_env(a: argparse.Namespace) -> dict[str, str]:
@@ -214,60 +142,25 @@ def graph_env(a: argparse.Namespace) -> dict[str, str]:
     return env
 
 
-def plan(a: argparse.Namespace) -> list[tuple[str, list[str]]]:
-    """(name, argv) of every process, in start order; refuses what cannot be started."""
-    names = {s.name for s in NODES}
-    overrides: dict[str, Path] = {}
-    for item in a.params_file:
-        node, _, path = item.partition(":")
-        if node not in names or not path:
-            raise SystemExit(_usage(f"--params-file {item!r}: expected NODE:FILE with NODE "
-                                    f"one of {sorted(names)}"))
-        overrides[node] = Path(path)
-    for item in a.param:
-        node, sep, assignment = item.partition(":")
-        if node not in names or not sep or ":=" not in assignment:
-            raise SystemExit(_usage(f"--param {item!r}: expected NODE:NAME:=VALUE with NODE "
-                                    f"one of {sorted(names)}"))
-    out: list[tuple[str, list[str]]] = []
-    if a.record:
-        exe = find_executable(*RECORDER)
+def plan(a: argparse.Namespace) -> list[tuple[Process, list[str]]]:
+    """(process, argv) of every process, in start order; refuses what cannot be started."""
+    run: RunOptions = a.run
+    try:
+        procs = graph.processes(run)
+    except OptionError as e:
+        raise SystemExit(_usage(str(e))) from None
+    out = []
+    for proc in procs:
+        exe = find_executable(proc.package, proc.executable)
         if exe is None:
-            raise SystemExit(_usage(
-                "--record needs the recorder executable of package flexlink_record, which "
-                "is not installed (build it with scripts/setup.sh)"))
-        out.append(("recorder", [str(exe), "--output", str(a.record)]))
-    if a.composed:
-        return out + [("graph", composed_argv(a))]
-    for spec in nodes(a.plant):
-        exe = find_executable(spec.package, spec.executable)
-        if exe is None:
-            raise SystemExit(_usage(f"{spec.package} {spec.executable} is not installed "
+            if proc.name == "recorder":
+                raise SystemExit(_usage(
+                    "--record needs the recorder executable of package flexlink_record, "
+                    "which is not installed (build it with scripts/setup.sh)"))
+            raise SystemExit(_usage(f"{proc.package} {proc.executable} is not installed "
                                     "(run scripts/setup.sh and source the install)"))
-        params = overrides.get(spec.name) or share_file(spec.package, "config",
-                                                        spec.params_file)
-        if params is None or not Path(params).is_file():
-            raise SystemExit(_usage(f"parameter file of {spec.name} not found: "
-                                    f"{params or spec.params_file}"))
-        out.append((spec.name, node_argv(spec, exe, Path(params), a)))
+        out.append((proc, proc.argv(exe)))
     return out
-
-
-def composed_argv(a: argparse.Namespace) -> list[str]:
-    exe = find_executable("flexlink_bringup", "composed")
-    if exe is None:
-        raise SystemExit(_usage("flexlink_bringup composed is not installed"))
-    argv = [str(exe), "--mode", a.mode, "--duration", str(a.duration),
-            "--min-subscribers", "2" if a.record else "1"]
-    if a.controller:
-        argv += ["--controller", a.controller]
-    if a.samples_file:
-        argv += ["--samples-file", str(Path(a.samples_file).resolve())]
-    for item in a.param:
-        argv += ["--param", item]
-    for item in a.params_file:
-        argv += ["--params-file", item]
-    return argv
 
 
 class _Abort(Exception):
@@ -289,31 +182,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    timeout = a.timeout if a.timeout is not None else 60.0 + 20.0 * a.duration
-    print(f"[run_graph] {a.mode} graph, duration {a.duration or 'until Ctrl-C'} s, "
+    run: RunOptions = a.run
+    timeout = a.timeout if a.timeout is not None else 60.0 + 20.0 * run.duration
+    print(f"[run_graph] {run.mode} graph ({run.layout}), duration "
+          f"{run.duration or 'until Ctrl-C'} s, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
           f"ROS_AUTOMATIC_DISCOVERY_RANGE={env['ROS_AUTOMATIC_DISCOVERY_RANGE']}", flush=True)
     children: list[Child] = []
     plant: Child | None = None  # the process whose end is the end of the run
     reason, failed = "", False
     try:
-        for name, cmd in procs:
+        for proc, cmd in procs:
             try:
-                children.append(Child(name, cmd, env, a.log_dir, not a.quiet, a.priority))
+                children.append(Child(proc, cmd, env, a.log_dir, not a.quiet, a.priority))
             except (OSError, subprocess.SubprocessError) as e:
-                reason, failed = f"cannot start {name} (--priority {a.priority}?): {e}", True
+                reason, failed = (f"cannot start {proc.name} (--priority {a.priority}?): {e}",
+                                  True)
                 break
         if failed:
             raise _Abort
-        plant = next(c for c in children if c.name in ("plant", "graph"))
-        end = time.monotonic() + timeout if a.duration > 0 else None
+        plant = next(c for c in children if c.process.ends_run)
+        end = time.monotonic() + timeout if run.duration > 0 else None
         while not stop.is_set():
-            if not plant.running():
+            ended = [c for c in children if not c.running()]
+            verdicts = {c.name: c.verdict(run) for c in ended}
+            if plant in ended and verdicts[plant.name].ok:
                 reason = "the plant ended"
                 break
-            early = [c.name for c in children if c is not plant and not c.running()]
-            if early:
-                reason, failed = f"{', '.join(early)} ended early", True
+            if ended:
+                reason, failed = (", ".join(f"{c.name} ended early ({verdicts[c.name].text})"
+                                            for c in ended), True)
                 break
             if end is not None and time.monotonic() > end:
                 reason, failed = f"timeout: the plant did not finish within {timeout} s", True
@@ -325,14 +223,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     finally:
         # the graph first, from the plant back; the recorder last
-        for c in sorted(children, key=lambda c: (c.name == "recorder", c is not plant)):
+        for c in sorted(children, key=lambda c: (c.process.node == "recorder",
+                                                 c is not plant)):
             c.stop(a.stop_timeout)
     ok = not failed
     print(f"[run_graph] {reason}; exits:", flush=True)
     for c in children:
-        good, how = c.verdict(may_end=c.name in ("plant", "graph") and a.duration > 0)
-        ok = ok and good
-        print(f"[run_graph]   {c.name}: {how}", flush=True)
+        v = c.verdict(run)
+        ok = ok and v.ok
+        print(f"[run_graph]   {c.name}: {v.text}", flush=True)
     return 0 if ok else EXIT_FAILED
 
 

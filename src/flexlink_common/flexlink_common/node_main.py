@@ -31,6 +31,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 
+from .ros_args import ArgumentError, check_arguments
+
 EXIT_CONFIG = 2
 EXIT_FAILURE = 1
 EXECUTORS = ("events", "single")
@@ -71,6 +73,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
     """
     default_network_env()
     stop = threading.Event()
+    try:  # rcl would refuse these with a raw exception, or not at all
+        check_arguments(sys.argv if args is None else args)
+    except ArgumentError as e:
+        print(f"[{_prog()}] configuration error: {e}", file=sys.stderr, flush=True)
+        return EXIT_CONFIG
     try:
         # SIGINT/SIGTERM end the spin loop below with the context still valid, so the nodes
         # can log and finish (a plant writes its samples file) before rclpy shuts down

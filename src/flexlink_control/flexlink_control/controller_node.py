@@ -39,7 +39,7 @@ from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns, seconds
 from flexlink_control.base import Sample
-from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
+from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from flexlink_control.factory import make_controller
 from flexlink_control.gains import GAINS, validate_gains
 
@@ -49,7 +49,7 @@ class ControllerNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("controller", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME)
         self.executor_kind = p["executor"]
         name = p["controller"]
         try:

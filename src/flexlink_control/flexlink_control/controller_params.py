@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from flexlink_common.param_file import Range
 from flexlink_control.gains import GAINS, to_dict
 
 DEFAULTS: dict[str, Any] = {
@@ -54,8 +55,17 @@ DESCRIPTIONS: dict[str, str] = {
        for name, cls in GAINS.items() for key in to_dict(cls())},
 }
 
+RANGES: dict[str, Range] = {
+    "xi_d": (-2 * math.pi, 2 * math.pi),
+    "sample_period": (1e-9, None),
+    "sample_timeout": (1e-9, None),
+    **{f"{name}.{key}": (0.0, None) for name, cls in GAINS.items()
+       for key in (*cls.POSITIVE, *cls.NON_NEGATIVE) if key not in cls.VECTORS},
+}
+"""The gains' from flexlink_control.gains (its positive and non-negative ones)."""
+
 PARAM_FILES = [("controller.yaml", "Parameters of the controller node (flexlink_control "
                 "controller); the gains are the paper's (model.md sections 5-6).", DEFAULTS,
-                DESCRIPTIONS)]
+                DESCRIPTIONS, RANGES)]
 USAGE = ("ros2 run flexlink_control controller --ros-args --params-file "
          "share/flexlink_control/config/{name} [-p controller:=pdc] [-p pdc.k_p:=10.0]")

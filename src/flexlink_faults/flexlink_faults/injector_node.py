@@ -36,7 +36,7 @@ from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import positive
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
 from flexlink_faults.injector import make_injector
-from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS
+from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 
 
 class InjectorNode(Node):
@@ -44,7 +44,7 @@ class InjectorNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("injector", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME)
         self.executor_kind = p["executor"]
         try:
             self.injector = make_injector({k: p[k] for k in INJECTOR_DEFAULTS},

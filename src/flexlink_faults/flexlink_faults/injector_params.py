@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from flexlink_common.param_file import Range
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
 
 DEFAULTS: dict[str, Any] = {
@@ -47,8 +48,27 @@ DESCRIPTIONS: dict[str, str] = {
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
 }
 
+RANGES: dict[str, Range] = {
+    "deadzone.d_r": (0.0, None),
+    "deadzone.d_l": (0.0, None),
+    "deadzone.rho_r": (0.0, None),
+    "deadzone.rho_l": (None, 0.0),
+    "faults.paper40.phi": (0.0, 1.0),
+    "faults.paper40.rate": (0.0, None),
+    "faults.paper40.horizon": (0.0, None),
+    "faults.intervals.phi": (0.0, 1.0),
+    "faults.intervals.bias_rate": (0.0, None),
+    "faults.intervals.bias_frequency_hz": (0.0, None),
+    "faults.random.seed": (0, None),
+    "faults.random.horizon": (0.0, None),
+    "sample_period": (1e-9, None),
+    "command_timeout": (1e-9, None),
+}
+RUNTIME: tuple[str, ...] = ()
+"""The parameters that may change while the node runs (the others are read-only)."""
+
 PARAM_FILES = [("injector_node.yaml", "Parameters of the fault-injector node (flexlink_faults "
                 "injector): the paper's dead-zone (5) and faults (40).", DEFAULTS,
-                DESCRIPTIONS)]
+                DESCRIPTIONS, RANGES)]
 USAGE = ("ros2 run flexlink_faults injector --ros-args --params-file "
          "share/flexlink_faults/config/{name} [-p faults.kind:=none]")

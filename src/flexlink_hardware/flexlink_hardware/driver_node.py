@@ -52,10 +52,11 @@ from flexlink_common.node_main import ConfigError, make_executor, run
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.rt import tune_thread
+from flexlink_common.writable import check_writable
 
 from .config import DriverConfig
 from .core import DriverCore, Event, SamplePhase
-from .driver_params import DEFAULTS, DESCRIPTIONS
+from .driver_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from .fake_hil import fake_api
 from .hil import CardSession, HardwareUnavailable, HilApi, error_text, load_quanser
 from .samples import SampleLog
@@ -74,7 +75,8 @@ class DriverNode(LifecycleNode):
                          automatically_declare_parameters_from_overrides=True)
         try:
             self.cfg = cfg = DriverConfig.from_mapping(
-                read_parameters(self, DEFAULTS, DESCRIPTIONS))
+                read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME))
+            check_writable("samples_file", cfg.samples_file)
         except ValueError as e:
             raise ConfigError(str(e)) from e
         # node_main.run's executor. Default "single": rclpy 7.1.6's EventsExecutor keeps the

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from flexlink_common.param_file import Range
 from flexlink_hardware.config import FAKE, defaults
 
 DEFAULTS: dict[str, Any] = defaults()
@@ -75,12 +76,49 @@ DESCRIPTIONS: dict[str, str] = {
        for k in DEFAULTS["fake"]["link"]},
 }
 
+TIME = (1e-9, None)  # s: a length of time, at least the time base's 1 ns
+RANGES: dict[str, Range] = {
+    "duration": (0.0, None),
+    "min_subscribers": (0, None),
+    "period": TIME,
+    "command_wait": (0.0, None),
+    "samples_in_buffer": (2, None),
+    "velocity_cutoff_hz": (0.0, None),
+    "status_period": TIME,
+    "realtime_priority": (0, 99),
+    "amplifier.gain": (0.0, None),
+    "amplifier.daq_range": (0.0, None),
+    "encoder.counts_per_rev": (1, None),
+    "gauge.link_length": (0.0, None),
+    "gauge.offset_samples": (1, None),
+    "gauge.max_offset": (0.0, None),
+    "motor.R_m": (0.0, None),
+    "motor.k_t": (0.0, None),
+    "motor.k_m": (0.0, None),
+    "motor.K_g": (0.0, None),
+    "motor.eta_g": (0.0, 1.0),
+    "motor.eta_m": (0.0, 1.0),
+    "safety.voltage_limit": (0.0, None),
+    "safety.torque_limit": (0.0, None),
+    "safety.watchdog_timeout": TIME,
+    "safety.deflection_limit": (0.0, None),
+    "safety.angle_limit": (0.0, None),
+    "safety.reset_hold": (0.0, None),
+    "fake.n_elements": (1, None),
+    "fake.noise_std": (0.0, None),
+    "fake.adc_bits": (1, 32),
+    "fake.adc_range": (0.0, None),
+    "fake.seed": (0, None),
+}
+RUNTIME: tuple[str, ...] = ()
+"""The parameters that may change while the node runs (the others are read-only)."""
+
 PARAM_FILES = [
     ("driver.yaml", "flexlink_hardware driver: the real rig (SRV02 + rotary flexible link, "
      "Q2-USB DAQ). Check every channel, gain and sign against your wiring first.",
-     DEFAULTS, DESCRIPTIONS),
+     DEFAULTS, DESCRIPTIONS, RANGES),
     ("driver_fake.yaml", "flexlink_hardware driver with the fake HIL card: the simulated link "
-     "behind a card with the Quanser HIL API (no rig).", FAKE_DEFAULTS, DESCRIPTIONS),
+     "behind a card with the Quanser HIL API (no rig).", FAKE_DEFAULTS, DESCRIPTIONS, RANGES),
 ]
 USAGE = ("ros2 run flexlink_hardware driver --ros-args --params-file "
          "share/flexlink_hardware/config/{name}")

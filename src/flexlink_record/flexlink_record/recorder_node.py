@@ -42,7 +42,7 @@ from .recorder import (
     discover,
     presubscribe_topics,
 )
-from .recorder_params import DEFAULTS, DESCRIPTIONS
+from .recorder_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from .storage import RUN_METADATA, BagWriter, WriterOptions, project_version
 
 
@@ -78,7 +78,7 @@ class RecorderNode(Node):
     def __init__(self, cli: argparse.Namespace, argv: Sequence[str]) -> None:
         super().__init__("recorder", namespace="/flexlink",
                          automatically_declare_parameters_from_overrides=True)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME, argv)
         cfg = self._merge(p, cli)
         if not cfg["output"]:
             raise ConfigError("no output: give --output PATH (or the parameter output)")

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from flexlink_common.param_file import Range
+
 DEFAULTS: dict[str, Any] = {
     "output": "",
     "topics": "",
@@ -42,6 +44,17 @@ DESCRIPTIONS: dict[str, str] = {
     "overwrite": "replace an existing bag at output",
 }
 
+RANGES: dict[str, Range] = {
+    "chunk_size": (1, None),
+    "flush_period": (1e-3, None),
+    "queue_depth": (1, None),
+    "discovery_period": (1e-3, None),
+    "batch_period": (0.0, 0.1),
+    "nice": (0, 19),
+}
+RUNTIME: tuple[str, ...] = ()
+"""The parameters that may change while the node runs (the others are read-only)."""
+
 PARAM_FILES = [("recorder.yaml", "Parameters of the recorder (flexlink_record recorder); "
-                "command-line options override them.", DEFAULTS, DESCRIPTIONS)]
+                "command-line options override them.", DEFAULTS, DESCRIPTIONS, RANGES)]
 USAGE = "recorder --output run.mcap --ros-args --params-file share/flexlink_record/config/{name}"

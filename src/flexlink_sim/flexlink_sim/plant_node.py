@@ -47,8 +47,9 @@ from flexlink_common.rt import tune_thread
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.torque_hold import TorqueHold
 from flexlink_common.validation import positive
+from flexlink_common.writable import check_writable
 from flexlink_sim.plant import Plant, PlantConfig, sanitize_torque
-from flexlink_sim.plant_params import DEFAULTS, DESCRIPTIONS, MODES
+from flexlink_sim.plant_params import DEFAULTS, DESCRIPTIONS, MODES, RANGES, RUNTIME
 
 
 def _positive(p: dict, name: str) -> float:
@@ -63,7 +64,7 @@ class PlantNode(Node):
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed)."""
         super().__init__("plant", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME)
         if p["mode"] not in MODES:
             raise ConfigError(f"parameter mode must be one of {MODES}, got {p['mode']!r}")
         self.mode = p["mode"]
@@ -91,7 +92,10 @@ class PlantNode(Node):
         self.priority = int(p["realtime_priority"])
         if not 0 <= self.priority <= 99:
             raise ConfigError(f"parameter realtime_priority must be in 0..99, got {self.priority}")
-        self.samples_file = str(p["samples_file"])
+        try:
+            self.samples_file = check_writable("samples_file", p["samples_file"])
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
         limit = self.plant.config.torque_limit
         self.hold = TorqueHold(lambda v: sanitize_torque(v, limit), watchdog_ns)
         self.lock = threading.Lock()

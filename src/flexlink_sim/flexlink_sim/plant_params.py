@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import Any
 
+from flexlink_common.param_file import Range
 from flexlink_sim.plant import PlantConfig
 
 MODES = ("realtime", "lockstep")
@@ -62,6 +63,37 @@ DESCRIPTIONS: dict[str, str] = {
     "plant.torque_limit": "N m: actuator saturation; larger torques are clipped to it",
 }
 
+TIME = (1e-9, None)  # s: a length of time, at least the time base's 1 ns
+RANGES: dict[str, Range] = {
+    "duration": (0.0, None),
+    "watchdog_timeout": TIME,
+    "lockstep_resend": TIME,
+    "clock_period": TIME,
+    "profile_period": TIME,
+    "shape_period": TIME,
+    "min_subscribers": (1, None),
+    "realtime_priority": (0, 99),
+    "plant.link.EI": (0.0, None),
+    "plant.link.T": (0.0, None),
+    "plant.link.l": (0.0, None),
+    "plant.link.m": (0.0, None),
+    "plant.link.C": (0.0, None),
+    "plant.link.I": (0.0, None),
+    "plant.n_elements": (1, None),
+    "plant.period": TIME,
+    "plant.fd_dt": TIME,
+    "plant.rig.encoder_counts": (1, None),
+    "plant.rig.velocity_cutoff_hz": (0.0, None),
+    "plant.rig.gauge_m_per_volt": (0.0, None),
+    "plant.rig.adc_bits": (1, 32),
+    "plant.rig.adc_range_v": (0.0, None),
+    "plant.rig.noise_std_v": (0.0, None),
+    "plant.rig.seed": (0, None),
+    "plant.torque_limit": (0.0, None),
+}
+RUNTIME: tuple[str, ...] = ()
+"""The parameters that may change while the node runs (the others are read-only)."""
+
 PARAM_FILES = [("plant.yaml", "Parameters of the plant node (flexlink_sim plant).", DEFAULTS,
-                DESCRIPTIONS)]
+                DESCRIPTIONS, RANGES)]
 USAGE = "ros2 run flexlink_sim plant --ros-args --params-file share/flexlink_sim/config/{name}"
