@@ -1,7 +1,6 @@
 """run_graph (the runner), composed (one process) and the launch file that names the same
 nodes: each start, stop and exit report, refusals, and the graph they describe."""
 
-import ast
 import os
 import signal
 import subprocess
@@ -9,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_harness import ROOT, allocate_domain, executable, ros_env
+from ros_harness import allocate_domain, executable, ros_env
 
 from flexlink_bringup import graph, run_graph
 from flexlink_study.closed_loop import Scenario, run
@@ -126,30 +125,10 @@ def test_bad_runner_options_are_refused():
         assert e.value.code == 2, args
 
 
-def _call_name(node):
-    f = node.func
-    return f.id if isinstance(f, ast.Name) else getattr(f, "attr", "")
-
-
-def test_launch_file_starts_what_the_runner_starts():
-    path = ROOT / "src" / "flexlink_bringup" / "launch" / "flexlink.launch.py"
-    tree = ast.parse(path.read_text())
-    launched = {}
-    for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
-        if _call_name(call) != "Node":
-            continue
-        kw = {k.arg: k.value for k in call.keywords}
-        files = [(c.args[0].value, c.args[1].value) for c in ast.walk(kw.get("parameters",
-                 ast.List(elts=[]))) if isinstance(c, ast.Call) and _call_name(c) == "params"]
-        launched[kw["name"].value] = (kw["package"].value, kw["executable"].value, files,
-                                      kw["namespace"].value)
-    expected = {s.name: (s.package, s.executable, [(s.package, s.params_file)], "flexlink")
-                for s in graph.NODES}
-    expected["recorder"] = (*graph.RECORDER, [], "flexlink")
-    assert launched == expected
-    for s in graph.NODES:  # the files it names are the ones installed
-        assert graph.share_file(s.package, "config", s.params_file) is not None
+def test_every_layout_is_installed():
     assert os.access(executable("flexlink_bringup", "composed"), os.X_OK)
+    for s in graph.NODES:  # the files the description names are the ones installed
+        assert graph.share_file(s.package, "config", s.params_file) is not None
 
 
 def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):

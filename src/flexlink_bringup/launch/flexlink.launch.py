@@ -1,52 +1,74 @@
-"""The flexlink graph for `ros2 launch flexlink_bringup flexlink.launch.py` (full ROS installs).
+"""The flexlink graph for `ros2 launch` (full ROS installs): a thin shell over
+flexlink_bringup.graph, the one description run_graph uses too.
 
-    ros2 launch flexlink_bringup flexlink.launch.py mode:=lockstep controller:=diftc
+    ros2 launch flexlink_bringup flexlink.launch.py mode:=lockstep controller:=diftc \
+        duration:=10 record:=run.mcap
+    ros2 launch flexlink_bringup flexlink.launch.py plant:=driver mode:=realtime \
+        params_file:=plant:$(ros2 pkg prefix flexlink_hardware)/share/flexlink_hardware/config/\
+driver_fake.yaml
+    ros2 launch flexlink_bringup flexlink.launch.py --show-args     # every option
 
-Starts the same executables with the same shipped parameter files as run_graph
-(flexlink_bringup.graph.NODES); mode realtime | lockstep (lockstep: the plant publishes
-/clock, the controller and the injector run on sim time); duration (s, 0: until stopped).
+Every option of run_graph is a launch argument of the same name (graph.OPTIONS): mode,
+duration, controller, record, samples_file, plant, layout, params_file (NODE:FILE,
+space-separated), param (NODE:NAME:=VALUE, ';'-separated), stop_timeout. The processes, their
+arguments and parameter files, the recorder first and the plant's wait for it are
+graph.processes(); what each exit means is graph.exit_verdict(): the plant ending after its
+duration ends the launch (every node gets SIGINT, the recorder closes its bag); a node that
+fails (e.g. controller:=lqr exits 2 at start, with its message) or ends early ends the
+launch with a non-zero status.
 """
 
+from functools import partial
+
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    LogInfo,
+    OpaqueFunction,
+    RegisterEventHandler,
+)
+from launch.event_handlers import OnProcessExit, OnShutdown
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.substitutions import FindPackageShare
+
+from flexlink_bringup import graph
 
 
 def generate_launch_description() -> LaunchDescription:
-    mode = LaunchConfiguration("mode")
-    sim_time = PythonExpression(["'", mode, "' == 'lockstep'"])
+    arguments = [DeclareLaunchArgument(o.name, default_value=o.default, description=o.help,
+                                       **({"choices": list(o.choices)} if o.choices else {}))
+                 for o in graph.OPTIONS]
+    return LaunchDescription([*arguments, OpaqueFunction(function=_run)])
 
-    def params(package: str, file: str) -> PathJoinSubstitution:
-        return PathJoinSubstitution([FindPackageShare(package), "config", file])
 
-    return LaunchDescription([
-        DeclareLaunchArgument("mode", default_value="realtime",
-                              description="realtime | lockstep"),
-        DeclareLaunchArgument("controller", default_value="diftc",
-                              description="diftc | pdc | bc | ftc"),
-        DeclareLaunchArgument("duration", default_value="0.0",
-                              description="s of sample time, then the plant ends; 0: never"),
-        DeclareLaunchArgument("record", default_value="",
-                              description="record the run to this MCAP path (flexlink_record)"),
-        Node(package="flexlink_record", executable="recorder", name="recorder",
-             namespace="flexlink", output="screen",
-             arguments=["--output", LaunchConfiguration("record")],
-             condition=IfCondition(PythonExpression(["'", LaunchConfiguration("record"),
-                                                     "' != ''"]))),
-        Node(package="flexlink_faults", executable="injector", name="injector",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_faults", "injector_node.yaml"),
-                         {"use_sim_time": sim_time}]),
-        Node(package="flexlink_control", executable="controller", name="controller",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_control", "controller.yaml"),
-                         {"use_sim_time": sim_time,
-                          "controller": LaunchConfiguration("controller")}]),
-        Node(package="flexlink_sim", executable="plant", name="plant",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_sim", "plant.yaml"),
-                         {"mode": mode, "duration": LaunchConfiguration("duration")}]),
-    ])
+def _run(context) -> list:  # noqa: ANN001 (a launch.LaunchContext)
+    """The run's actions, once the launch arguments have their values."""
+    options = graph.options_from_text(
+        {o.name: LaunchConfiguration(o.name).perform(context) for o in graph.OPTIONS})
+    state = {"stopping": False}  # set once the launch is shutting down
+    actions: list = [RegisterEventHandler(OnShutdown(
+        on_shutdown=lambda event, context: state.update(stopping=True)))]
+    for p in graph.processes(options):
+        node = Node(package=p.package, executable=p.executable, exec_name=p.name,
+                    **({"name": p.node, "namespace": graph.NAMESPACE} if p.node else {}),
+                    arguments=list(p.arguments), ros_arguments=list(p.ros_arguments) or None,
+                    output="screen", sigterm_timeout=str(options.stop_timeout))
+        actions += [node, RegisterEventHandler(OnProcessExit(
+            target_action=node, on_exit=partial(_on_exit, p, options, state)))]
+    return actions
+
+
+def _on_exit(process: graph.Process, options: graph.RunOptions, state: dict,
+             event, context) -> list:  # noqa: ANN001 (launch's ProcessExited, LaunchContext)
+    """graph.exit_verdict, as launch actions: a failure raises (launch then shuts down
+    and exits 1, naming it); the plant's end shuts the launch down (exit 0)."""
+    verdict = graph.exit_verdict(process, event.returncode, state["stopping"], options)
+    if not verdict.ok:
+        raise RuntimeError(f"{process.name} failed: {verdict.text}")
+    if verdict.ends_run:
+        state["stopping"] = True
+        return [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}; stopping the graph"),
+                EmitEvent(event=Shutdown(reason=f"{process.name} ended the run"))]
+    return [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}")]
