@@ -14,6 +14,14 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <exec_depend>flexlink_common</exec_depend>
+  <exec_depend>flexlink_hardware</exec_depend>
+  <exec_depend>flexlink_record</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <build_depend>flexlink_common</build_depend>
+  <test_depend>python3-pytest</test_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -24,6 +24,7 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg)
     zip_safe=True,
     maintainer="flexlink developers",
     maintainer_email="dev@flexlink.invalid",

@@ -17,6 +17,11 @@
 
   <test_depend>python3-pytest</test_depend>
 
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <build_depend>flexlink_common</build_depend>
+  <build_depend>python3-numpy</build_depend>
+  <build_depend>python3-yaml</build_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -18,6 +18,13 @@
   <exec_depend>python3-scipy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <build_depend>flexlink_common</build_depend>
+  <build_depend>python3-yaml</build_depend>
+
+  <!-- the Quanser HIL SDK (python module quanser) comes with Quanser's installer, not
+       rosdep; it is loaded only for a real card (flexlink_hardware.hil.load_quanser) -->
+
   <export>
     <build_type>ament_python</build_type>
   </export>

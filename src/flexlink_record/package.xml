@@ -14,7 +14,15 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>flexlink_common</exec_depend>
   <exec_depend>flexlink_study</exec_depend>
-  <!-- from PyPI (requirements.txt): mcap, mcap-ros2-support, zstandard, lz4, PyYAML, numpy -->
+  <!-- no rosdep key, from PyPI (requirements.txt): mcap, mcap_ros2 (mcap-ros2-support) -->
+
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>flexlink_sim</exec_depend>
+  <build_depend>flexlink_common</build_depend>
+  <build_depend>python3-yaml</build_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -26,6 +26,7 @@ setup(
          sorted(glob("config/*.yaml")) + param_files(_here, PARAM_FILES, USAGE)),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg)
     zip_safe=True,
     maintainer="flexlink developers",
     maintainer_email="dev@flexlink.invalid",

@@ -16,6 +16,14 @@
 
   <test_depend>python3-pytest</test_depend>
 
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <build_depend>flexlink_common</build_depend>
+  <build_depend>python3-numpy</build_depend>
+  <build_depend>python3-yaml</build_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

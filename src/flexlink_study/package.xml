@@ -18,6 +18,11 @@
   <exec_depend>flexlink_control</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <build_depend>flexlink_common</build_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

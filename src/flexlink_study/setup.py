@@ -24,6 +24,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg)
     zip_safe=True,
     maintainer="flexlink developers",
     maintainer_email="dev@flexlink.invalid",
