@@ -8,7 +8,8 @@ declared arguments with their defaults and choices, OpaqueFunction, Node (starte
 process, with the command line launch_ros builds: arguments, ``--ros-args`` ros_arguments,
 then ``--ros-args -r __node:= -r __ns:=``), RegisterEventHandler with OnProcessExit (on that
 action) and OnShutdown, EmitEvent(Shutdown) (SIGINT to every running process, SIGTERM after
-sigterm_timeout, SIGKILL after sigkill_timeout more), LogInfo, and an exception raised by an
+sigterm_timeout, SIGKILL after sigkill_timeout more), EmitEvent(ShutdownProcess) (the same for
+the matching processes), LogInfo, and an exception raised by an
 event handler (logged, the launch shut down, return code 1).
 """
 
@@ -134,6 +135,13 @@ class Shutdown(Event):
     def __init__(self, *, reason: str = "reason not given", due_to_sigint: bool = False
                  ) -> None:
         self.reason, self.due_to_sigint = reason, due_to_sigint
+
+
+class ShutdownProcess(Event):
+    def __init__(self, *, process_matcher: Callable[[ExecuteProcess], bool]) -> None:
+        if not callable(process_matcher):
+            raise TypeError("process_matcher must be callable")
+        self.process_matcher = process_matcher
 
 
 class ProcessExited(Event):
@@ -353,6 +361,8 @@ class Service:
         if isinstance(event, Shutdown):
             self.shutdown(event)
             return
+        if isinstance(event, ShutdownProcess):
+            self.stop([node for node in self.running if event.process_matcher(node)])
         for h in list(self.handlers):
             if h.matcher(event):
                 try:
@@ -367,9 +377,14 @@ class Service:
         for h in list(self.handlers):
             if h.matcher(event):
                 self.visit(h.handle(event, self.context))
+        self.stop(list(self.running))
+
+    def stop(self, nodes: list[Node]) -> None:
+        """ExecuteProcess's shutdown: SIGINT, then the escalation timers."""
         now = time.monotonic()
-        for node, (proc, _) in list(self.running.items()):
-            if proc.poll() is None:
+        for node in nodes:
+            proc, since = self.running[node]
+            if proc.poll() is None and since is None:
                 proc.send_signal(signal.SIGINT)
                 self.running[node] = (proc, now)
 
@@ -403,6 +418,8 @@ def modules() -> dict[str, types.ModuleType]:
         "launch.event_handlers": module("launch.event_handlers", OnProcessExit=OnProcessExit,
                                         OnShutdown=OnShutdown),
         "launch.events": module("launch.events", Shutdown=Shutdown),
+        "launch.events.process": module("launch.events.process",
+                                        ShutdownProcess=ShutdownProcess),
         "launch.substitutions": module("launch.substitutions",
                                        LaunchConfiguration=LaunchConfiguration),
         "launch_ros": module("launch_ros"),

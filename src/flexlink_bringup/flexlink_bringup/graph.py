@@ -316,6 +316,7 @@ class Process:
     arguments: tuple[str, ...] = ()  # before --ros-args
     ros_arguments: tuple[str, ...] = ()  # after --ros-args
     ends_run: bool = False  # the plant (or the process holding it): its end ends the run
+    stops_last: bool = False  # the recorder: stopped once every other process has ended
     node: str | None = None  # the ROS node it is, if it is one node
 
     def argv(self, exe: str | Path) -> list[str]:
@@ -351,7 +352,7 @@ def processes(o: RunOptions) -> list[Process]:
     out: list[Process] = []
     if o.record:
         out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record)),
-                           node="recorder"))
+                           node="recorder", stops_last=True))
     configs = node_configs(o)  # refuses a missing parameter file, in every layout
     if o.layout == "composed":
         out.append(Process("graph", *COMPOSED, ends_run=True,

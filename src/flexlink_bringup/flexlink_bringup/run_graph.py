@@ -223,8 +223,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     finally:
         # the graph first, from the plant back; the recorder last
-        for c in sorted(children, key=lambda c: (c.process.node == "recorder",
-                                                 c is not plant)):
+        for c in sorted(children, key=lambda c: (c.process.stops_last, c is not plant)):
             c.stop(a.stop_timeout)
     ok = not failed
     print(f"[run_graph] {reason}; exits:", flush=True)

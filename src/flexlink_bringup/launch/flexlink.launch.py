@@ -30,6 +30,7 @@ from launch.actions import (
 )
 from launch.event_handlers import OnProcessExit, OnShutdown
 from launch.events import Shutdown
+from launch.events.process import ShutdownProcess
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -47,14 +48,18 @@ def _run(context) -> list:  # noqa: ANN001 (a launch.LaunchContext)
     """The run's actions, once the launch arguments have their values."""
     options = graph.options_from_text(
         {o.name: LaunchConfiguration(o.name).perform(context) for o in graph.OPTIONS})
-    state = {"stopping": False}  # set once the launch is shutting down
+    state: dict = {"stopping": False, "first": [], "first_names": set(), "running": set()}
     actions: list = [RegisterEventHandler(OnShutdown(
         on_shutdown=lambda event, context: state.update(stopping=True)))]
     for p in graph.processes(options):
+        state["running"].add(p.name)
         node = Node(package=p.package, executable=p.executable, exec_name=p.name,
                     **({"name": p.node, "namespace": graph.NAMESPACE} if p.node else {}),
                     arguments=list(p.arguments), ros_arguments=list(p.ros_arguments) or None,
                     output="screen", sigterm_timeout=str(options.stop_timeout))
+        if not p.stops_last:
+            state["first"].append(node)  # stopped first; the recorder once they have ended
+            state["first_names"].add(p.name)
         actions += [node, RegisterEventHandler(OnProcessExit(
             target_action=node, on_exit=partial(_on_exit, p, options, state)))]
     return actions
@@ -63,12 +68,18 @@ def _run(context) -> list:  # noqa: ANN001 (a launch.LaunchContext)
 def _on_exit(process: graph.Process, options: graph.RunOptions, state: dict,
              event, context) -> list:  # noqa: ANN001 (launch's ProcessExited, LaunchContext)
     """graph.exit_verdict, as launch actions: a failure raises (launch then shuts down
-    and exits 1, naming it); the plant's end shuts the launch down (exit 0)."""
+    and exits 1, naming it); the plant's end stops the graph's other nodes (SIGINT), and
+    once they have ended the launch shuts down, stopping the recorder last (exit 0)."""
+    state["running"].discard(process.name)
     verdict = graph.exit_verdict(process, event.returncode, state["stopping"], options)
     if not verdict.ok:
         raise RuntimeError(f"{process.name} failed: {verdict.text}")
+    out = [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}"
+                   + ("; stopping the graph, the recorder last" if verdict.ends_run else ""))]
     if verdict.ends_run:
         state["stopping"] = True
-        return [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}; stopping the graph"),
-                EmitEvent(event=Shutdown(reason=f"{process.name} ended the run"))]
-    return [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}")]
+        out.append(EmitEvent(event=ShutdownProcess(
+            process_matcher=lambda action: any(action is n for n in state["first"]))))
+    if state["stopping"] and not state["running"] & state["first_names"]:
+        out.append(EmitEvent(event=Shutdown(reason="the plant ended the run")))
+    return out
