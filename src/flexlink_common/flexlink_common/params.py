@@ -81,7 +81,10 @@ def read_parameters(node: Node, defaults: Mapping[str, Any],
                                     read_only=name not in runtime)
         if node.has_parameter(name):  # auto-declared from an override: declare it again,
             node.undeclare_parameter(name)  # with its descriptor and the checked value
-        node.declare_parameter(name, _ros_value(value), descriptor)
+        try:  # the checked value, not rcl's (ignore_override)
+            node.declare_parameter(name, _ros_value(value), descriptor, ignore_override=True)
+        except Exception as e:  # rclpy's own refusal: one line naming it, exit 2
+            raise ConfigError(f"parameter {name}: {e}") from None
         values[name] = value
     return unflatten(values)
 
