@@ -200,7 +200,8 @@ def test_controller_survives_bad_samples_and_silence_and_takes_xi_d(controller_a
     assert not set_param("xi_d", math.nan).successful
     assert not set_param("xi_d", "north").successful
     r = set_param("controller", "pdc")
-    assert not r.successful and "only be set at start" in r.reason
+    # read-only by its descriptor (controller_params.RUNTIME): rclpy refuses it, naming it
+    assert not r.successful and "read-only parameter: controller" in r.reason
     n_states = len(states)
     pub.publish(tp.joint_states_msg(tp.SensorSample(21_000_000, 0.0, 0.0, 0.0, 0.0)))
     assert probe.wait_until(lambda: len(states) > n_states, 10)

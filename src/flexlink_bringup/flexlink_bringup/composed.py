@@ -9,8 +9,12 @@ transport), so a sample goes round the loop without waking another process. For 
 simulation only: a user with the rig keeps the driver a process of its own.
 run_graph --composed starts it.
 
-Each node gets the parameters of its own file (the shipped one, or --params-file
-NODE:FILE) as overrides, then those of the time mode, then --param NODE:NAME:=VALUE.
+It takes run_graph's options (flexlink_bringup.graph: --record PATH only tells it that a
+recorder reads joint_states too, the plant's wait). Each node gets, as overrides, what
+graph.node_configs() gives the separate executables: its parameter file (the shipped one,
+or --params-file NODE:FILE, the sections for that node, typed as rcl types them), then the
+run's parameters (time mode, duration, ...), then --param NODE:NAME:=VALUE; each node then
+checks them as it checks its command line (flexlink_common.params).
 """
 
 from __future__ import annotations

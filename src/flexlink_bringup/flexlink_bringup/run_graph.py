@@ -3,13 +3,15 @@
     run_graph --mode lockstep --duration 10 --controller diftc
     run_graph --mode realtime --duration 60 [--record run.mcap]
 
-Starts the installed executables (injector, controller, plant; the recorder first with
---record) with the shipped parameter files from share/<package>/config/, in either time
-mode. With --duration S the plant ends by itself after S s of sample time (wall time in
-real time) and the runner then stops the others; with --duration 0 it runs until Ctrl-C.
-Stopping is SIGINT, then a bounded wait (SIGKILL after --stop-timeout). Each node's exit is
-reported; the runner exits 1 if any node failed (non-zero exit, killed, or ended early),
-2 for a bad option.
+A thin shell over flexlink_bringup.graph, the one description the launch file uses too:
+the same options (--mode, --duration, --controller, --record, --samples-file, --plant,
+--layout, --params-file NODE:FILE, --param NODE:NAME:=VALUE, --stop-timeout; launch
+arguments of the same names), the same processes and command lines. The recorder (with
+--record) starts first and the plant waits for it; with --duration S the plant ends by
+itself after S s of sample time (wall time in real time) and the runner then stops the
+others, the recorder last; with --duration 0 it runs until Ctrl-C. Stopping is SIGINT, then
+a bounded wait (SIGKILL after --stop-timeout). Each node's exit is reported; the runner
+exits 1 if any node failed (non-zero exit, killed, or ended early), 2 for a bad option.
 
 Discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
 --discovery-range says otherwise; ROS_DOMAIN_ID is --domain-id, else the environment's,
