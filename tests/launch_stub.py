@@ -173,6 +173,10 @@ class ExecuteProcess(Action):
         self.cmd, self.sigterm_timeout, self.sigkill_timeout = cmd, sigterm_timeout, \
             sigkill_timeout
         self.output, self.additional_env = output, additional_env or {}
+        prefix = kwargs.get("prefix")
+        if prefix is not None:
+            _text(prefix, "prefix")
+        self.prefix = str(prefix).split() if prefix else []
 
 
 class OnProcessExit(BaseEventHandler):
@@ -335,7 +339,8 @@ class Service:
     def start(self, node: Node) -> None:
         if self.context.is_shutdown:
             return
-        cmd = [_find(str(node.package), str(node.executable)), *map(str, node.cmd[1:])]
+        cmd = [*node.prefix, _find(str(node.package), str(node.executable)),
+               *map(str, node.cmd[1:])]
         ros = []
         if node.node_name is not None:
             ros += ["-r", f"__node:={node.node_name}"]

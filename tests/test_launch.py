@@ -98,6 +98,17 @@ def test_launch_runs_the_composed_layout(monkeypatch, tmp_path):
     assert len(np.load(samples)["t_ns"]) == 301
 
 
+def test_launch_runs_the_in_process_loop(monkeypatch, tmp_path):
+    """layout:=loop (issue 9): one process, recorded, every sample in the bag."""
+    bag = tmp_path / "run.mcap"
+    code, out, service = launch(monkeypatch, layout="loop", mode="lockstep", duration="0.3",
+                                record=str(bag))
+    assert code == 0, out
+    assert [c[0].rsplit("/", 1)[-1] for c in service.started] == ["recorder", "loop"]
+    assert BagReader(bag).topics["/flexlink/joint_states"].message_count == 301
+    assert "in-process loop" in out
+
+
 def test_launch_runs_the_driver_on_the_fake_card(monkeypatch, tmp_path):
     fake = graph.share_file("flexlink_hardware", "config", "driver_fake.yaml")
     if fake is None:

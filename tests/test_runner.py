@@ -127,8 +127,31 @@ def test_bad_runner_options_are_refused():
 
 def test_every_layout_is_installed():
     assert os.access(executable("flexlink_bringup", "composed"), os.X_OK)
+    assert os.access(executable("flexlink_bringup", "loop"), os.X_OK)
     for s in graph.NODES:  # the files the description names are the ones installed
         assert graph.share_file(s.package, "config", s.params_file) is not None
+
+
+def test_run_graph_starts_the_in_process_loop(tmp_path):
+    """run_graph --loop: one process, the loop; lockstep as the offline study."""
+    samples = tmp_path / "samples.npz"
+    with allocate_domain() as domain:
+        code, out = runner(domain, "--loop", "--mode", "lockstep", "--duration", "0.5",
+                           "--samples-file", str(samples))
+    assert code == 0, out
+    assert "graph: exit 0" in out and "in-process loop" in out
+    d = np.load(samples)
+    ref = run(Scenario(controller="diftc", duration=0.5))
+    assert np.array_equal(d["xi"], ref.xi) and np.array_equal(d["varpi"], ref.varpi)
+    a = run_graph.parse_args(["--loop", "--priority", "30", "--busy-wait-us", "200"])
+    (loop,) = graph.processes(a.run)
+    assert loop.executable == "loop" and loop.priority == 0  # it sets its threads' own
+    argv = list(loop.arguments)
+    assert argv[argv.index("--priority") + 1] == "30" and "--busy-wait-us" in argv
+    plant = graph.run_parameters(graph.spec("plant"), a.run)
+    assert plant["realtime_priority"] == 30 and plant["busy_wait"] == 200e-6
+    with pytest.raises(SystemExit):
+        run_graph.parse_args(["--loop", "--composed"])
 
 
 def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):

@@ -20,6 +20,7 @@
   <exec_depend>flexlink_record</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <build_depend>flexlink_common</build_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -34,14 +34,25 @@ from . import graph
 from .graph import COMPOSED_OPTIONS, NodeConfig, OptionError, RunOptions
 
 
-def parse_args(argv: Sequence[str]) -> RunOptions:
-    """The run's options (flexlink_bringup.graph), as run_graph passes them."""
-    p = argparse.ArgumentParser(prog="composed", description=__doc__.split("\n\n")[0])
-    graph.add_arguments(p, COMPOSED_OPTIONS)
+def parse_args(argv: Sequence[str], prog: str = "composed",
+               names: Sequence[str] = COMPOSED_OPTIONS,
+               more: Callable[[argparse.ArgumentParser], None] | None = None
+               ) -> tuple[RunOptions, argparse.Namespace]:
+    """The run's options (flexlink_bringup.graph), as run_graph passes them; with
+    ``--min-subscribers N`` the plant waits for N joint_states readers instead (a test's
+    own probe, say)."""
+    p = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    graph.add_arguments(p, names)
+    p.add_argument("--min-subscribers", type=int, help="joint_states readers the plant waits "
+                   "for (default: graph.joint_states_readers, 2 with --record)")
+    if more is not None:
+        more(p)
     a = p.parse_args(list(argv))
-    a.layout = "composed"
+    a.layout = prog
+    if a.min_subscribers is not None:
+        a.param = [*a.param, f"plant:min_subscribers:={a.min_subscribers}"]
     try:
-        return graph.options_from_arguments(a)
+        return graph.options_from_arguments(a), a
     except OptionError as e:
         p.error(str(e))
         raise
@@ -72,7 +83,7 @@ def node_classes() -> dict[str, Callable[..., Node]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    options = parse_args(sys.argv[1:] if argv is None else argv)
+    options, _ = parse_args(sys.argv[1:] if argv is None else argv)
     classes = node_classes()
     try:
         configs = graph.node_configs(options)

@@ -33,12 +33,15 @@ from pathlib import Path
 
 MODES = ("realtime", "lockstep")
 PLANTS = ("sim", "driver")
-LAYOUTS = ("processes", "composed")
-"""processes: one process per node; composed: the three nodes in one process (sim only)."""
+LAYOUTS = ("processes", "composed", "loop")
+"""processes: one process per node; composed: the three nodes in one process (sim only);
+loop: the in-process control loop (flexlink_bringup loop: one process, one real-time thread;
+sim or driver)."""
 DEFAULT_DOMAIN_ID = 42  # scripts/env.sh's default too
 NAMESPACE = "flexlink"
 RECORDER = ("flexlink_record", "recorder")
 COMPOSED = ("flexlink_bringup", "composed")
+LOOP = ("flexlink_bringup", "loop")
 
 
 class OptionError(ValueError):
@@ -97,7 +100,15 @@ OPTIONS = (
            "its parameter file e.g. share/flexlink_hardware/config/driver_fake.yaml via "
            "params_file plant:FILE)", PLANTS),
     Option("layout", "processes", "processes: one process per node; composed: plant, "
-           "controller and injector in one process (sim only)", LAYOUTS),
+           "controller and injector in one process (sim only); loop: the in-process control "
+           "loop, one process and one real-time thread doing read -> controller -> injector "
+           "-> write (sim or driver: the layout recommended for the rig, docs/hardware.md)",
+           LAYOUTS),
+    Option("priority", "0", "SCHED_FIFO priority 1..99 (needs CAP_SYS_NICE): every process "
+           "of the run (layout loop: its tick thread, and its other threads below it); 0: "
+           "normal scheduling"),
+    Option("busy_wait_us", "0", "us at the end of each period the plant's tick spins instead "
+           "of sleeping (the plant's busy_wait; simulated plant only), e.g. 200"),
     Option("params_file", "", "NODE:FILE, a node's parameter file instead of the shipped "
            "one (runner: repeat the flag; launch: space-separated)"),
     Option("param", "", "NODE:NAME:=VALUE, one more parameter for a node, e.g. "
@@ -122,6 +133,8 @@ class RunOptions:
     params_file: tuple[str, ...] = ()  # NODE:FILE
     param: tuple[str, ...] = ()  # NODE:NAME:=VALUE
     stop_timeout: float = 10.0
+    priority: int = 0
+    busy_wait_us: float = 0.0
 
 
 def options_from_text(values: Mapping[str, str]) -> RunOptions:
@@ -136,7 +149,9 @@ def options_from_text(values: Mapping[str, str]) -> RunOptions:
         samples_file=text["samples_file"], plant=text["plant"], layout=text["layout"],
         params_file=tuple(text["params_file"].split()),
         param=tuple(s.strip() for s in text["param"].split(";") if s.strip()),
-        stop_timeout=_number("stop_timeout", text["stop_timeout"])))
+        stop_timeout=_number("stop_timeout", text["stop_timeout"]),
+        priority=_integer("priority", text["priority"]),
+        busy_wait_us=_number("busy_wait_us", text["busy_wait_us"])))
 
 
 def add_arguments(parser: argparse.ArgumentParser, names: Sequence[str] = OPTION_NAMES) -> None:
@@ -148,8 +163,10 @@ def add_arguments(parser: argparse.ArgumentParser, names: Sequence[str] = OPTION
         if o.name in ("params_file", "param"):
             kw.update(action="append", default=[],
                       metavar="NODE:FILE" if o.name == "params_file" else "NODE:NAME:=VALUE")
-        elif o.name in ("duration", "stop_timeout"):
+        elif o.name in ("duration", "stop_timeout", "busy_wait_us"):
             kw.update(type=float, default=float(o.default))
+        elif o.name == "priority":
+            kw.update(type=int, default=int(o.default))
         else:
             kw.update(default=o.default)
             if o.choices:
@@ -164,6 +181,13 @@ def options_from_arguments(a: argparse.Namespace) -> RunOptions:
         if name in given:
             given[name] = tuple(given[name])
     return check(RunOptions(**given))
+
+
+def _integer(name: str, text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise OptionError(f"{name} must be an integer, got {text!r}") from None
 
 
 def _number(name: str, text: str) -> float:
@@ -182,12 +206,16 @@ def check(o: RunOptions) -> RunOptions:
         v = getattr(o, name)
         if not math.isfinite(v) or v < 0:
             raise OptionError(f"{name} must be a finite number >= 0, got {v!r}")
+    if not 0 <= o.priority <= 99:
+        raise OptionError(f"priority must be in 0..99, got {o.priority}")
+    if not (math.isfinite(o.busy_wait_us) and 0 <= o.busy_wait_us < 1000):
+        raise OptionError(f"busy_wait_us must be in [0, 1000), got {o.busy_wait_us!r}")
     if o.plant == "driver" and o.mode == "lockstep":
         raise OptionError("the driver runs in real time only: mode realtime (hardware does "
                           "not wait for the graph)")
-    if o.plant == "driver" and o.layout != "processes":
-        raise OptionError(f"the driver cannot run in layout {o.layout}: it keeps a process "
-                          "of its own")
+    if o.plant == "driver" and o.layout == "composed":
+        raise OptionError("the driver cannot run in layout composed: it keeps a process of "
+                          "its own (or runs the in-process loop: layout loop)")
     names = [s.name for s in nodes(o.plant)]
     for item in o.params_file:
         node, _, path = item.partition(":")
@@ -240,6 +268,10 @@ def run_parameters(s: NodeSpec, o: RunOptions) -> dict[str, object]:
     params = mode_parameters(s, o.mode)
     if s.name == "plant":
         params["duration"] = float(o.duration)
+        if o.busy_wait_us and o.plant == "sim":
+            params["busy_wait"] = o.busy_wait_us / 1e6
+        if o.layout == "loop" and o.priority:
+            params["realtime_priority"] = o.priority  # the loop's tick thread
         if o.samples_file:
             params["samples_file"] = str(Path(o.samples_file).resolve())
         params["min_subscribers"] = joint_states_readers(o)
@@ -316,6 +348,7 @@ class Process:
     arguments: tuple[str, ...] = ()  # before --ros-args
     ros_arguments: tuple[str, ...] = ()  # after --ros-args
     ends_run: bool = False  # the plant (or the process holding it): its end ends the run
+    priority: int = 0  # SCHED_FIFO for the whole process, set by whoever starts it
     stops_last: bool = False  # the recorder: stopped once every other process has ended
     node: str | None = None  # the ROS node it is, if it is one node
 
@@ -342,8 +375,10 @@ def option_arguments(o: RunOptions, names: Sequence[str]) -> list[str]:
 
 
 COMPOSED_OPTIONS = ("mode", "duration", "controller", "record", "samples_file", "params_file",
-                    "param")
+                    "param", "busy_wait_us")
 """What the composed process is told (it does not record: --record tells it the wait rule)."""
+LOOP_OPTIONS = (*COMPOSED_OPTIONS, "plant", "priority")
+"""What the loop process is told (it sets its threads' priorities itself)."""
 
 
 def processes(o: RunOptions) -> list[Process]:
@@ -352,15 +387,19 @@ def processes(o: RunOptions) -> list[Process]:
     out: list[Process] = []
     if o.record:
         out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record)),
-                           node="recorder", stops_last=True))
+                           node="recorder", stops_last=True, priority=o.priority))
     configs = node_configs(o)  # refuses a missing parameter file, in every layout
     if o.layout == "composed":
-        out.append(Process("graph", *COMPOSED, ends_run=True,
+        out.append(Process("graph", *COMPOSED, ends_run=True, priority=o.priority,
                            arguments=tuple(option_arguments(o, COMPOSED_OPTIONS))))
+        return out
+    if o.layout == "loop":
+        out.append(Process("graph", *LOOP, ends_run=True,
+                           arguments=tuple(option_arguments(o, LOOP_OPTIONS))))
         return out
     for c in configs:
         out.append(Process(c.spec.name, c.spec.package, c.spec.executable,
-                           ros_arguments=tuple(c.ros_arguments()),
+                           ros_arguments=tuple(c.ros_arguments()), priority=o.priority,
                            ends_run=c.spec.name == "plant", node=c.spec.node))
     return out
 

@@ -46,6 +46,7 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                                 epilog=__doc__.split("\n\n", 1)[1])
     graph.add_arguments(p)
     p.add_argument("--composed", action="store_true", help="the same as --layout composed")
+    p.add_argument("--loop", action="store_true", help="the same as --layout loop")
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID "
                    f"or {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=RANGES, default=None,
@@ -53,15 +54,14 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--log-dir", type=Path, help="also write each node's output to DIR/NODE.log")
     p.add_argument("--timeout", type=float, help="s of wall time before the run is called "
                    "failed (default: 60 + 20 x duration)")
-    p.add_argument("--priority", type=int, default=0,
-                   help="run every process under SCHED_FIFO with this priority (1-99; needs "
-                   "root or CAP_SYS_NICE; default 0: normal scheduling)")
     p.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     a = p.parse_args(list(argv))
+    if a.composed and a.loop:
+        p.error("--composed and --loop are two different layouts: choose one")
     if a.composed:
         a.layout = "composed"
-    if not 0 <= a.priority <= 99:
-        p.error(f"--priority must be in 0..99, got {a.priority}")
+    if a.loop:
+        a.layout = "loop"
     try:
         a.run = graph.options_from_arguments(a)
     except OptionError as e:
@@ -196,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for proc, cmd in procs:
             try:
-                children.append(Child(proc, cmd, env, a.log_dir, not a.quiet, a.priority))
+                children.append(Child(proc, cmd, env, a.log_dir, not a.quiet, proc.priority))
             except (OSError, subprocess.SubprocessError) as e:
                 reason, failed = (f"cannot start {proc.name} (--priority {a.priority}?): {e}",
                                   True)

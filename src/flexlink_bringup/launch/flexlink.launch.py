@@ -9,9 +9,10 @@ driver_fake.yaml
     ros2 launch flexlink_bringup flexlink.launch.py --show-args     # every option
 
 Every option of run_graph is a launch argument of the same name (graph.OPTIONS): mode,
-duration, controller, record, samples_file, plant, layout, params_file (NODE:FILE,
-space-separated), param (NODE:NAME:=VALUE, ';'-separated), stop_timeout. The processes, their
-arguments and parameter files, the recorder first and the plant's wait for it are
+duration, controller, record, samples_file, plant, layout (processes | composed | loop: the
+in-process control loop, the rig's recommended layout), priority, busy_wait_us, params_file
+(NODE:FILE, space-separated), param (NODE:NAME:=VALUE, ';'-separated), stop_timeout. The
+processes, their arguments and parameter files, the recorder first and the plant's wait for it are
 graph.processes(); what each exit means is graph.exit_verdict(): the plant ending after its
 duration ends the launch (every node gets SIGINT, the recorder closes its bag); a node that
 fails (e.g. controller:=lqr exits 2 at start, with its message) or ends early ends the
@@ -56,7 +57,8 @@ def _run(context) -> list:  # noqa: ANN001 (a launch.LaunchContext)
         node = Node(package=p.package, executable=p.executable, exec_name=p.name,
                     **({"name": p.node, "namespace": graph.NAMESPACE} if p.node else {}),
                     arguments=list(p.arguments), ros_arguments=list(p.ros_arguments) or None,
-                    output="screen", sigterm_timeout=str(options.stop_timeout))
+                    output="screen", sigterm_timeout=str(options.stop_timeout),
+                    **({"prefix": f"chrt --fifo {p.priority}"} if p.priority else {}))
         if not p.stops_last:
             state["first"].append(node)  # stopped first; the recorder once they have ended
             state["first_names"].add(p.name)
