@@ -199,3 +199,27 @@ def test_colcon_finds_the_packages_from_the_workspace():
     if out.returncode != 0 and "No module named colcon" in out.stderr:
         pytest.skip("colcon is not installed")
     assert sorted(out.stdout.split()) == PACKAGES, out.stderr
+
+
+def test_colcon_test_runs_the_packages_tests(tmp_path):
+    """Issue 10.5: `colcon test` ran `python -m unittest` on nothing ("Summary: 0 tests");
+    now a package's colcon test runs its files of the suite, and test-result shows them."""
+    import subprocess
+
+    owned = [f for f in sorted((ROOT / "tests").glob("test_*.py"))
+             if package_of(f) == "flexlink_common"]
+    assert owned, "flexlink_common has no test file of its own"
+    base = ["--log-base", str(tmp_path / "log")]
+    run = subprocess.run([sys.executable, "-m", "colcon", *base, "test", "--packages-select",
+                          "flexlink_common", "--test-result-base", str(tmp_path / "results"),
+                          "--event-handlers", "console_direct-"], cwd=ROOT / "ros2_ws",
+                         capture_output=True, text=True, timeout=600)
+    if run.returncode != 0 and "No module named colcon" in run.stderr:
+        pytest.skip("colcon is not installed")
+    assert run.returncode == 0, run.stdout + run.stderr
+    result = subprocess.run([sys.executable, "-m", "colcon", *base, "test-result",
+                             "--test-result-base", str(tmp_path / "results"), "--all"],
+                            cwd=ROOT / "ros2_ws", capture_output=True, text=True, timeout=60)
+    summary = [ln for ln in result.stdout.splitlines() if ln.startswith("Summary:")]
+    assert summary and not summary[0].startswith("Summary: 0 tests"), result.stdout
+    assert " 0 errors, 0 failures" in summary[0], result.stdout

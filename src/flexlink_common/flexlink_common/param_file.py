@@ -62,6 +62,8 @@ def check_described(defaults: Mapping[str, Any], descriptions: Mapping[str, str]
 Bound = int | float | None
 Range = tuple[Bound, Bound]
 """[low, high], both included; None: unbounded on that side."""
+TIME: Range = (1e-9, None)
+"""s: a length of time, at least the time base's 1 ns (flexlink_common.timebase)."""
 
 
 def range_text(rng: Range) -> str:

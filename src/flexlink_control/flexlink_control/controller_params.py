@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from flexlink_common.param_file import Range
+from flexlink_common.param_file import TIME, Range
 from flexlink_control.gains import GAINS, to_dict
 
 DEFAULTS: dict[str, Any] = {
@@ -60,8 +60,8 @@ DESCRIPTIONS: dict[str, str] = {
 
 RANGES: dict[str, Range] = {
     "xi_d": (-2 * math.pi, 2 * math.pi),
-    "sample_period": (1e-9, None),
-    "sample_timeout": (1e-9, None),
+    "sample_period": TIME,
+    "sample_timeout": TIME,
     **{f"{name}.{key}": (0.0, None) for name, cls in GAINS.items()
        for key in (*cls.POSITIVE, *cls.NON_NEGATIVE) if key not in cls.VECTORS},
 }

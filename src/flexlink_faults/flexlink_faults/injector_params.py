@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from flexlink_common.param_file import Range
+from flexlink_common.param_file import TIME, Range
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
 from flexlink_faults.step import STAGES
 
@@ -66,8 +66,8 @@ RANGES: dict[str, Range] = {
     "faults.intervals.bias_frequency_hz": (0.0, None),
     "faults.random.seed": (0, None),
     "faults.random.horizon": (0.0, None),
-    "sample_period": (1e-9, None),
-    "command_timeout": (1e-9, None),
+    "sample_period": TIME,
+    "command_timeout": TIME,
 }
 RUNTIME: tuple[str, ...] = tuple(f"{stage}.enabled" for stage in STAGES)
 """The parameters that may change while the node runs (the others are read-only): each

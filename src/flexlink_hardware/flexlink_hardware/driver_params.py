@@ -9,7 +9,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from flexlink_common.param_file import Range
+from flexlink_common.param_file import TIME, Range
 from flexlink_hardware.config import FAKE, defaults
 
 DEFAULTS: dict[str, Any] = defaults()
@@ -76,7 +76,6 @@ DESCRIPTIONS: dict[str, str] = {
        for k in DEFAULTS["fake"]["link"]},
 }
 
-TIME = (1e-9, None)  # s: a length of time, at least the time base's 1 ns
 RANGES: dict[str, Range] = {
     "duration": (0.0, None),
     "min_subscribers": (0, None),

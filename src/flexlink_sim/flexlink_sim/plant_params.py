@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import Any
 
-from flexlink_common.param_file import Range
+from flexlink_common.param_file import TIME, Range
 from flexlink_sim.plant import PlantConfig
 
 MODES = ("realtime", "lockstep")
@@ -69,7 +69,6 @@ DESCRIPTIONS: dict[str, str] = {
     "plant.torque_limit": "N m: actuator saturation; larger torques are clipped to it",
 }
 
-TIME = (1e-9, None)  # s: a length of time, at least the time base's 1 ns
 RANGES: dict[str, Range] = {
     "duration": (0.0, None),
     "watchdog_timeout": TIME,
