@@ -67,11 +67,13 @@ ACK_TIMEOUT = 5.0  # s
 
 def parse_args(argv: Sequence[str]) -> tuple[RunOptions, argparse.Namespace]:
     """The run's options (flexlink_bringup.graph.LOOP_OPTIONS, as run_graph passes them:
-    --priority is the tick thread's, --busy-wait-us the plant's busy_wait) and
-    --min-subscribers (composed's)."""
+    --priority is the tick thread's, --busy-wait-us the plant's busy_wait; --mode defaults
+    to realtime) and --min-subscribers (composed's)."""
     from .composed import parse_args as composed_args
 
-    return composed_args(argv, "loop", LOOP_OPTIONS)
+    # the loop's own default is real time (run_graph and launch always say which)
+    return composed_args(argv, "loop", LOOP_OPTIONS,
+                         lambda p: p.set_defaults(mode="realtime"))
 
 
 # -- the publisher side -------------------------------------------------------------------
