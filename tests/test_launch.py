@@ -133,3 +133,20 @@ def test_the_stub_refuses_what_jazzy_refuses():
     with pytest.raises(TypeError):
         OnProcessExit(target_action=Node(package="p", executable="e"), on_exit=["text"])
     assert isinstance(Node(package="p", executable="e"), ExecuteProcess)
+
+
+def test_every_reader_of_the_run_is_waited_for_and_stopped_last():
+    """The wait rule and the stop order, one place for the launch file and the runner: the
+    recorder and the live view start first, the plant waits for them, they stop last."""
+    o = graph.options_from_text({"record": "run.mcap", "live": "127.0.0.1:0",
+                                 "live_wait": "true"})
+    procs = graph.processes(o)
+    assert [p.name for p in procs] == ["recorder", "live", "injector", "controller", "plant"]
+    assert [p.name for p in procs if p.stops_last] == ["recorder", "live"]
+    assert "--wait-for-client" in procs[1].arguments
+    assert "min_subscribers:=3" in procs[-1].ros_arguments
+    a = run_graph.parse_args(["--record", "run.mcap", "--live", "0", "--live-wait"])
+    assert [p.name for p in graph.processes(a.run)] == [p.name for p in procs]
+    for bad in ({"live_wait": "true"}, {"live": "host:port"}, {"live_wait": "maybe"}):
+        with pytest.raises(graph.OptionError):
+            graph.options_from_text(bad)

@@ -42,6 +42,7 @@ NAMESPACE = "flexlink"
 RECORDER = ("flexlink_record", "recorder")
 COMPOSED = ("flexlink_bringup", "composed")
 LOOP = ("flexlink_bringup", "loop")
+LIVE = ("flexlink_record", "live")  # the Foxglove live view
 
 
 class OptionError(ValueError):
@@ -94,6 +95,12 @@ OPTIONS = (
     Option("controller", "", "diftc | pdc | bc | ftc; '': controller.yaml's (diftc)"),
     Option("record", "", "record the run to this MCAP path (flexlink_record recorder, "
            "started first, stopped last; the plant waits for it); '': no recording"),
+    Option("live", "", "[HOST:]PORT: serve the run to Foxglove with flexlink_record's live "
+           "node on ws://HOST:PORT (HOST default 127.0.0.1; PORT 0: any free port); started "
+           "before the graph, stopped last, the plant waits for it; '': none"),
+    Option("live_wait", "false", "with live: the plant starts once a Foxglove client has "
+           "subscribed (lockstep: watch from sample 0); the runner then has no run timeout "
+           "unless --timeout is given", ("true", "false")),
     Option("samples_file", "", "the plant writes every sample and its timing to this .npz"),
     Option("plant", "sim", "sim: the simulated link (flexlink_sim plant); driver: the real "
            "rig (flexlink_hardware driver, real time only, the injector's dead-zone off, "
@@ -127,6 +134,8 @@ class RunOptions:
     duration: float = 10.0
     controller: str = ""
     record: str = ""
+    live: str = ""  # [HOST:]PORT
+    live_wait: bool = False
     samples_file: str = ""
     plant: str = "sim"
     layout: str = "processes"
@@ -145,7 +154,8 @@ def options_from_text(values: Mapping[str, str]) -> RunOptions:
     text = {o.name: values.get(o.name, o.default) for o in OPTIONS}
     return check(RunOptions(
         mode=text["mode"], duration=_number("duration", text["duration"]),
-        controller=text["controller"], record=text["record"],
+        controller=text["controller"], record=text["record"], live=text["live"],
+        live_wait=_boolean("live_wait", text["live_wait"]),
         samples_file=text["samples_file"], plant=text["plant"], layout=text["layout"],
         params_file=tuple(text["params_file"].split()),
         param=tuple(s.strip() for s in text["param"].split(";") if s.strip()),
@@ -167,6 +177,8 @@ def add_arguments(parser: argparse.ArgumentParser, names: Sequence[str] = OPTION
             kw.update(type=float, default=float(o.default))
         elif o.name == "priority":
             kw.update(type=int, default=int(o.default))
+        elif o.name == "live_wait":
+            kw.update(action="store_true")
         else:
             kw.update(default=o.default)
             if o.choices:
@@ -181,6 +193,14 @@ def options_from_arguments(a: argparse.Namespace) -> RunOptions:
         if name in given:
             given[name] = tuple(given[name])
     return check(RunOptions(**given))
+
+
+def _boolean(name: str, text: str) -> bool:
+    if text.lower() in ("true", "1"):
+        return True
+    if text.lower() in ("false", "0"):
+        return False
+    raise OptionError(f"{name} must be true or false, got {text!r}")
 
 
 def _integer(name: str, text: str) -> int:
@@ -216,6 +236,10 @@ def check(o: RunOptions) -> RunOptions:
     if o.plant == "driver" and o.layout == "composed":
         raise OptionError("the driver cannot run in layout composed: it keeps a process of "
                           "its own (or runs the in-process loop: layout loop)")
+    if o.live_wait and not o.live:
+        raise OptionError("live_wait needs live [HOST:]PORT")
+    if o.live:
+        live_address(o.live)
     names = [s.name for s in nodes(o.plant)]
     for item in o.params_file:
         node, _, path = item.partition(":")
@@ -228,6 +252,19 @@ def check(o: RunOptions) -> RunOptions:
             raise OptionError(f"param {item!r}: expected NODE:NAME:=VALUE with NODE one of "
                               f"{sorted(names)}")
     return o
+
+
+def live_address(text: str) -> tuple[str, int]:
+    """(host, port) of live [HOST:]PORT."""
+    host, sep, port = text.rpartition(":")
+    host = host.strip("[]") if sep else "127.0.0.1"
+    try:
+        n = int(port)
+    except ValueError:
+        n = -1
+    if not host or not 0 <= n <= 65535:
+        raise OptionError(f"live takes [HOST:]PORT with PORT in 0..65535, got {text!r}")
+    return host, n
 
 
 def nodes(plant: str = "sim") -> tuple[NodeSpec, ...]:
@@ -248,9 +285,9 @@ def spec(name: str) -> NodeSpec:
 # -- the wait rule -----------------------------------------------------------------------
 def joint_states_readers(o: RunOptions) -> int:
     """joint_states subscriptions the plant waits for before sample 0 (its min_subscribers):
-    the controller, and the recorder when the run is recorded (else the bag misses the
-    first samples, or all of them)."""
-    return 2 if o.record else 1
+    the controller, the recorder when the run is recorded (else the bag misses the first
+    samples, or all of them) and the live view when there is one."""
+    return 1 + bool(o.record) + bool(o.live)
 
 
 # -- the nodes' parameters ---------------------------------------------------------------
@@ -374,9 +411,10 @@ def option_arguments(o: RunOptions, names: Sequence[str]) -> list[str]:
     return out
 
 
-COMPOSED_OPTIONS = ("mode", "duration", "controller", "record", "samples_file", "params_file",
-                    "param", "busy_wait_us")
-"""What the composed process is told (it does not record: --record tells it the wait rule)."""
+COMPOSED_OPTIONS = ("mode", "duration", "controller", "record", "live", "samples_file",
+                    "params_file", "param", "busy_wait_us")
+"""What the composed process is told (it neither records nor serves: --record and --live
+tell it the wait rule)."""
 LOOP_OPTIONS = (*COMPOSED_OPTIONS, "plant", "priority")
 """What the loop process is told (it sets its threads' priorities itself)."""
 
@@ -388,6 +426,11 @@ def processes(o: RunOptions) -> list[Process]:
     if o.record:
         out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record)),
                            node="recorder", stops_last=True, priority=o.priority))
+    if o.live:
+        host, port = live_address(o.live)
+        out.append(Process("live", *LIVE, node="live", stops_last=True, priority=o.priority,
+                           arguments=("--host", host, "--port", str(port),
+                                      *(("--wait-for-client",) if o.live_wait else ()))))
     configs = node_configs(o)  # refuses a missing parameter file, in every layout
     if o.layout == "composed":
         out.append(Process("graph", *COMPOSED, ends_run=True, priority=o.priority,

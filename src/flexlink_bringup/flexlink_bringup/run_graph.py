@@ -1,13 +1,15 @@
 """run_graph: the flexlink graph as separate processes, without `ros2 launch`.
 
     run_graph --mode lockstep --duration 10 --controller diftc
-    run_graph --mode realtime --duration 60 [--record run.mcap]
+    run_graph --mode realtime --duration 60 [--record run.mcap] [--live 8765]
 
 A thin shell over flexlink_bringup.graph, the one description the launch file uses too:
-the same options (--mode, --duration, --controller, --record, --samples-file, --plant,
+the same options (--mode, --duration, --controller, --record, --live [HOST:]PORT,
+--live-wait, --samples-file, --plant,
 --layout, --params-file NODE:FILE, --param NODE:NAME:=VALUE, --stop-timeout; launch
 arguments of the same names), the same processes and command lines. The recorder (with
---record) starts first and the plant waits for it; with --duration S the plant ends by
+--record) and the Foxglove live view (with --live) start first and the plant waits for
+them; with --duration S the plant ends by
 itself after S s of sample time (wall time in real time) and the runner then stops the
 others, the recorder last; with --duration 0 it runs until Ctrl-C. Stopping is SIGINT, then
 a bounded wait (SIGKILL after --stop-timeout). Each node's exit is reported; the runner
@@ -155,10 +157,11 @@ def plan(a: argparse.Namespace) -> list[tuple[Process, list[str]]]:
     for proc in procs:
         exe = find_executable(proc.package, proc.executable)
         if exe is None:
-            if proc.name == "recorder":
+            if proc.name in ("recorder", "live"):
+                flag = "--record" if proc.name == "recorder" else "--live"
                 raise SystemExit(_usage(
-                    "--record needs the recorder executable of package flexlink_record, "
-                    "which is not installed (build it with scripts/setup.sh)"))
+                    f"{flag} needs the {proc.executable} executable of package "
+                    "flexlink_record, which is not installed (build it with scripts/setup.sh)"))
             raise SystemExit(_usage(f"{proc.package} {proc.executable} is not installed "
                                     "(run scripts/setup.sh and source the install)"))
         out.append((proc, proc.argv(exe)))
@@ -204,7 +207,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if failed:
             raise _Abort
         plant = next(c for c in children if c.process.ends_run)
-        end = time.monotonic() + timeout if run.duration > 0 else None
+        # live_wait without --timeout: the run waits for its viewer as long as it takes
+        waits = run.live_wait and a.timeout is None
+        end = time.monotonic() + timeout if run.duration > 0 and not waits else None
         while not stop.is_set():
             ended = [c for c in children if not c.running()]
             verdicts = {c.name: c.verdict(run) for c in ended}
