@@ -39,4 +39,10 @@ colcon --log-base log build --base-paths ../src --build-base build --install-bas
   cat /tmp/flexlink-colcon.$$.log; rm -f /tmp/flexlink-colcon.$$.log
   echo "[setup] colcon build failed" >&2; exit 1; }
 rm -f /tmp/flexlink-colcon.$$.log
+# a version bump leaves the old egg-info beside the new one, and the console scripts may then
+# load the old entry points (StopIteration in load_entry_point): keep the current version's
+version="$(sed -n 's:.*<version>\(.*\)</version>.*:\1:p' ../src/flexlink_common/package.xml)"
+for d in install/*/lib/python3*/site-packages/flexlink_*.egg-info; do
+  case "$d" in *"-$version-py"*) ;; *) if [ -e "$d" ]; then rm -rf "$d"; fi ;; esac
+done
 echo "[setup] done: $(ls install | grep -c flexlink) packages in ros2_ws/install"
