@@ -1,8 +1,8 @@
 # Source me: the project's environment (venv, colcon install, localhost-only DDS).
-# Discovery stays on this machine unless the caller already chose otherwise.
+# Discovery and every DDS socket stay on this machine (the loopback Fast DDS profile)
+# unless the caller already chose otherwise (docs/network.md).
 _flexlink_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export FLEXLINK_ROOT="$_flexlink_root"
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export MPLBACKEND=Agg
@@ -19,5 +19,8 @@ if [ -f "$_flexlink_root/ros2_ws/install/setup.bash" ]; then
   done
   export PATH
   unset _d
+  # DDS listens on loopback only (flexlink_common/network.py; FLEXLINK_NETWORK=1 opts out)
+  eval "$(python -m flexlink_common.network 2>/dev/null)"
 fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 unset _flexlink_root

@@ -25,7 +25,7 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "pyth
                "python3-setuptools", "psutil": "python3-psutil", "dask": "python3-dask",
                "cma": "python3-cma", "websockets": "python3-websockets"}
 """Third-party modules and their rosdep keys (rosdistro's rosdep/python.yaml)."""
-PIP_ONLY = {"mcap", "mcap_ros2", "foxglove"}
+PIP_ONLY = {"mcap", "mcap_ros2", "foxglove", "rosbags", "pyarrow"}
 """No rosdep key: installed from PyPI (requirements.txt), as the package.xml says."""
 VENDOR = {"quanser"}
 """A vendor's SDK (its own installer), as the package.xml says."""

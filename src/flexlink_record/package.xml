@@ -15,7 +15,8 @@
   <exec_depend>flexlink_common</exec_depend>
   <exec_depend>flexlink_study</exec_depend>
   <!-- no rosdep key, from PyPI (requirements.txt): mcap, mcap_ros2 (mcap-ros2-support),
-       foxglove (foxglove-sdk, the live node) -->
+       foxglove (foxglove-sdk, the live node), rosbags (message definitions of a bag's
+       schemas), pyarrow (report export to Parquet) -->
 
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -56,7 +56,8 @@ from .live import (
     address,
 )
 from .live_params import DEFAULTS, DESCRIPTIONS
-from .recorder import Recording, message_class, presubscribe_topics
+from .msg_types import message_class
+from .recorder import Recording, presubscribe_topics
 from .schema import full_type, message_definition
 
 CONTROLLER = "/flexlink/controller"

@@ -3,16 +3,20 @@
     report BAG [BAG ...] [--out DIR] [--no-figures] [--json FILE]
     report --compare FIRST SECOND [--topic torque_command] [--tolerance 0]
     report BAG --params-out DIR
+    report BAG --export mat|parquet|csv --output PATH
 
 For each bag: the info summary (info.py); then the run as a RunData (rundata_bag.py),
 the metrics table of flexlink_study.metrics.compute_metrics and the figures of
 flexlink_study.figures.write_figures — the functions the offline study uses, so a recorded
 run and the offline study of the same scenario give the same numbers and figures.
 
-A truncated or damaged bag: what it holds is reported, with WARNING lines. A file that is
-not MCAP: one line on stderr, exit code 1. --compare exits 0 if the topic agrees sample by
-sample (within --tolerance), 1 if not. --params-out writes, per recorded node, a
---params-file YAML of the parameters it ran with.
+A truncated or damaged bag: what it holds is reported, with WARNING lines; holes in the
+samples and a run cut before the plant's duration are INCOMPLETE lines, and every metric
+whose window they touch is refused: "(hole)" or "(truncated)" in the table, null in the
+JSON (integrity.py). A file that is not MCAP, or garbage after the magic, or a contract
+topic of the wrong type: one line on stderr, exit code 1. --compare exits 0 if the topic
+agrees sample by sample (within --tolerance), 1 if not. --params-out writes, per recorded
+node, a --params-file YAML of the parameters it ran with.
 """
 
 from __future__ import annotations
@@ -28,8 +32,9 @@ from typing import Any
 import yaml
 
 from .compare import compare, comparison_dict
+from .export import FORMATS
 from .info import format_summary, summarize
-from .reader import BagReader, NotMcapError
+from .reader import BagContentError, BagReader, NotMcapError
 from .rundata_bag import run_data
 
 EXIT_UNREADABLE = 1
@@ -47,9 +52,16 @@ def parse(argv: Sequence[str]) -> argparse.Namespace:
     p.add_argument("--topic", default="torque_command", help="topic for --compare")
     p.add_argument("--tolerance", type=float, default=0.0)
     p.add_argument("--params-out", type=Path, help="write each node's recorded parameters")
+    p.add_argument("--export", choices=FORMATS,
+                   help="write every signal of the bag on one time base (export.py)")
+    p.add_argument("--output", type=Path, help="the file --export writes")
     a = p.parse_args(list(argv))
     if not a.bags and not a.compare:
         p.error("give one or more bags, or --compare FIRST SECOND")
+    if a.export and (len(a.bags) != 1 or a.output is None or a.compare):
+        p.error("--export takes one bag and --output PATH")
+    if a.output is not None and not a.export:
+        p.error("--output goes with --export mat|parquet|csv")
     return a
 
 
@@ -98,6 +110,18 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def refusals(run: Any, metrics: dict[str, Any]) -> dict[str, str]:
+    """{metric: "hole" | "truncated"} for the metrics the run's integrity does not back."""
+    whole = run.meta["integrity"]
+    end = float(run.t[-1]) if len(run) else 0.0
+    out = {}
+    for name in metrics:
+        why = whole.refusal(name, end)
+        if why is not None:
+            out[name] = why
+    return out
+
+
 def _open(path: str) -> BagReader | None:
     try:
         return BagReader(path)
@@ -117,13 +141,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         for r in (first, second):
             for w in r.warnings:
                 print(f"WARNING    {w}")
-        c = compare(first, second, a.topic)
+        try:
+            c = compare(first, second, a.topic)
+        except BagContentError as e:
+            print(f"report: {e}", file=sys.stderr)
+            return EXIT_UNREADABLE
         print(c.text())
         same = c.identical(a.tolerance)
         print("IDENTICAL" if same else "DIFFERENT")
         if a.json:
             a.json.write_text(json.dumps(comparison_dict(c), indent=1))
         return 0 if same else 1
+    if a.export:
+        return _export(a)
     readers = []
     for path in a.bags:
         r = _open(path)
@@ -138,14 +168,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         entry: dict[str, Any] = {"summary": s.as_dict()}
         try:
             run = run_data(r)
+        except BagContentError as e:
+            print(f"report: {e}", file=sys.stderr)
+            return EXIT_UNREADABLE
         except ValueError as e:
             print(f"run        not a run of the flexlink graph: {e}")
             run = None
         if run is not None:
             runs.append(run)
             labels.append(r.path.stem)
-            for w in run.meta["warnings"][len(r.warnings):]:
+            for w in run.meta["warnings"][len(s.warnings):]:
                 print(f"WARNING    {w}")
+            for w in run.meta["integrity"].describe():
+                print(f"INCOMPLETE {w}")
+            entry["integrity"] = run.meta["integrity"].as_dict()
             print(f"run        {len(run)} samples of {run.controller}, "
                   f"t = {run.t[0] if len(run) else 0:.3f} .. {run.t[-1] if len(run) else 0:.3f} s")
         if a.params_out:
@@ -161,6 +197,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     return code
 
 
+def _export(a: argparse.Namespace) -> int:
+    from .export import write
+
+    r = _open(a.bags[0])
+    if r is None:
+        return EXIT_UNREADABLE
+    try:
+        run = run_data(r)
+    except ValueError as e:  # BagContentError, or not a run of the graph
+        print(f"report: {e}", file=sys.stderr)
+        return EXIT_UNREADABLE
+    for w in run.meta["warnings"]:
+        print(f"WARNING    {w}")
+    for w in run.meta["integrity"].describe():
+        print(f"INCOMPLETE {w}")
+    try:
+        sig = write(run, a.output, a.export)
+    except OSError as e:
+        print(f"report: cannot write {a.output}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_UNREADABLE
+    print(f"export     {a.output} ({a.export}): {len(run)} samples x {len(sig)} signals")
+    return 0
+
+
 def _analyse(runs: list, labels: list[str], a: argparse.Namespace, readers: list[BagReader],
              out: dict[str, Any]) -> int:
     try:
@@ -174,8 +234,17 @@ def _analyse(runs: list, labels: list[str], a: argparse.Namespace, readers: list
         except Exception as e:  # the study's code on a recorded run: say which, exit 1
             print(f"report: metrics failed: {type(e).__name__}: {e}", file=sys.stderr)
             return 1
-        print(metrics_table(labels, metrics))
-        out["metrics"] = dict(zip(labels, metrics, strict=True))
+        refused = [refusals(run, m) for run, m in zip(runs, metrics, strict=True)]
+        shown = [{k: (f"({why[k]})" if k in why else v) for k, v in m.items()}
+                 for m, why in zip(metrics, refused, strict=True)]
+        print(metrics_table(labels, shown))
+        for label, why in zip(labels, refused, strict=True):
+            if why:
+                print(f"REFUSED    {label}: {', '.join(sorted(why))}: computed across a hole "
+                      "or past the end of a cut run (see INCOMPLETE above)")
+        out["metrics"] = {lb: {k: (None if k in why else v) for k, v in m.items()}
+                          for lb, m, why in zip(labels, metrics, refused, strict=True)}
+        out["refused"] = dict(zip(labels, refused, strict=True))
     if a.no_figures:
         return 0
     try:
