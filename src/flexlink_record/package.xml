@@ -21,6 +21,7 @@
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>flexlink_sim</exec_depend>
   <build_depend>flexlink_common</build_depend>
   <build_depend>python3-yaml</build_depend>
