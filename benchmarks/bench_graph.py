@@ -48,6 +48,18 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
+def follow(main, pids):
+    """Wait for ``main`` to say "run complete" (or end): (wall s, CPU s over the run of each
+    process in ``pids`` {name: pid} still alive at its end)."""
+    t0 = time.monotonic()
+    cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
+    while main.proc.poll() is None and "run complete" not in main.output():
+        time.sleep(0.05)
+    wall = time.monotonic() - t0
+    return wall, {k: cpu_seconds(pid) - cpu0[k] for k, pid in pids.items()
+                  if Path(f"/proc/{pid}").exists()}
+
+
 def start(name, domain, log_dir, mode, priority, **params):
     s = graph.spec(name)
     proc = NodeProcess(s.package, s.executable, graph.ros_args(s, mode, params=params), domain,
@@ -104,16 +116,10 @@ def run_graph(mode, duration, log_dir, priority, executor, composed=False, live=
             plant = procs["plant"]
             if not plant.wait_for_output("graph matched", 120):
                 raise RuntimeError("graph did not start:\n" + plant.output())
-            t0 = time.monotonic()
             pids = {k: p.proc.pid for k, p in procs.items()}
             if viewer is not None:
                 pids.update(live=viewer[0].proc.pid, client=viewer[1].pid)
-            cpu0 = {k: cpu_seconds(pid) for k, pid in pids.items()}
-            while plant.proc.poll() is None and "run complete" not in plant.output():
-                time.sleep(0.05)
-            wall = time.monotonic() - t0
-            cpu = {k: cpu_seconds(pid) - cpu0[k] for k, pid in pids.items()
-                   if Path(f"/proc/{pid}").exists()}
+            wall, cpu = follow(plant, pids)
             plant.proc.wait(60)
             for k in procs:
                 if k != "plant":

@@ -40,6 +40,9 @@ sim or driver)."""
 DEFAULT_DOMAIN_ID = 42  # scripts/env.sh's default too
 NAMESPACE = "flexlink"
 RECORDER = ("flexlink_record", "recorder")
+READERS_BELOW = 3
+"""With a priority: the recorder's and the live view's SCHED_FIFO this far below it (a
+recorder starved by FIFO loop processes was measured losing half the samples)."""
 COMPOSED = ("flexlink_bringup", "composed")
 LOOP = ("flexlink_bringup", "loop")
 LIVE = ("flexlink_record", "live")  # the Foxglove live view
@@ -423,12 +426,13 @@ def processes(o: RunOptions) -> list[Process]:
     """The processes of the run, in start order: the recorder first, the plant last."""
     check(o)
     out: list[Process] = []
+    below = max(1, o.priority - READERS_BELOW) if o.priority else 0
     if o.record:
         out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record)),
-                           node="recorder", stops_last=True, priority=o.priority))
+                           node="recorder", stops_last=True, priority=below))
     if o.live:
         host, port = live_address(o.live)
-        out.append(Process("live", *LIVE, node="live", stops_last=True, priority=o.priority,
+        out.append(Process("live", *LIVE, node="live", stops_last=True, priority=below,
                            arguments=("--host", host, "--port", str(port),
                                       *(("--wait-for-client",) if o.live_wait else ()))))
     configs = node_configs(o)  # refuses a missing parameter file, in every layout
