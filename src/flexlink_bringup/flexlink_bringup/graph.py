@@ -289,8 +289,9 @@ def spec(name: str) -> NodeSpec:
 def joint_states_readers(o: RunOptions) -> int:
     """joint_states subscriptions the plant waits for before sample 0 (its min_subscribers):
     the controller, the recorder when the run is recorded (else the bag misses the first
-    samples, or all of them) and the live view when there is one."""
-    return 1 + bool(o.record) + bool(o.live)
+    samples, or all of them) and the live view when it has a node of its own (with a
+    recording, the recorder serves the live view from its own subscriptions)."""
+    return 1 + bool(o.record) + bool(o.live and not o.record)
 
 
 # -- the nodes' parameters ---------------------------------------------------------------
@@ -428,9 +429,14 @@ def processes(o: RunOptions) -> list[Process]:
     out: list[Process] = []
     below = max(1, o.priority - READERS_BELOW) if o.priority else 0
     if o.record:
-        out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record)),
+        live: tuple[str, ...] = ()
+        if o.live:  # the view on the recorder's subscriptions: no extra one on the loop
+            host, port = live_address(o.live)
+            live = ("--live-host", host, "--live-port", str(port),
+                    *(("--live-wait",) if o.live_wait else ()))
+        out.append(Process("recorder", *RECORDER, arguments=("--output", str(o.record), *live),
                            node="recorder", stops_last=True, priority=below))
-    if o.live:
+    elif o.live:
         host, port = live_address(o.live)
         out.append(Process("live", *LIVE, node="live", stops_last=True, priority=below,
                            arguments=("--host", host, "--port", str(port),
