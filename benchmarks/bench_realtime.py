@@ -66,7 +66,7 @@ THREE = {"baseline": (False, False, False), "cdr_only": (True, False, False),
 """(cdr, SCHED_FIFO, busy-wait) of each three-process layout."""
 FAST = ("joint_states", "torque_command", "torque_applied", "controller_state", "fault_state")
 PERIOD_NS = 1_000_000
-RECORDER_BELOW = 3  # the recorder's SCHED_FIFO priority below the loop's (run_graph's too)
+RECORDER_BELOW = graph.READERS_BELOW  # the recorder's SCHED_FIFO below the loop's (run_graph's too)
 
 
 def percentiles(x_us: np.ndarray) -> dict[str, float]:

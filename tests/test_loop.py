@@ -143,7 +143,8 @@ def test_parameters_set_while_the_real_time_loop_runs_apply_between_two_ticks(tm
             r = set_parameter(probe, "controller", "xi_d", math.nan)
             assert not r.successful and "xi_d" in r.reason
             r = set_parameter(probe, "controller", "controller", "pdc")
-            assert not r.successful and "only be set at start" in r.reason
+            # read-only by its descriptor (controller_params.RUNTIME): rclpy names it
+            assert not r.successful and "read-only parameter: controller" in r.reason
             assert set_parameter(probe, "injector", "faults.enabled", False).successful
             assert not set_parameter(probe, "injector", "faults.enabled", 3).successful
             out = finish(loop)

@@ -1,7 +1,6 @@
 """run_graph (the runner), composed (one process) and the launch file that names the same
 nodes: each start, stop and exit report, refusals, and the graph they describe."""
 
-import ast
 import os
 import signal
 import subprocess
@@ -9,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_harness import ROOT, allocate_domain, executable, ros_env
+from ros_harness import allocate_domain, executable, ros_env
 
 from flexlink_bringup import graph, run_graph
 from flexlink_study.closed_loop import Scenario, run
@@ -133,40 +132,19 @@ def test_discovery_stays_local_unless_asked(monkeypatch):
 
 def test_bad_runner_options_are_refused():
     for args in (["--param", "nobody:x:=1"], ["--param", "plant:x=1"],
-                 ["--params-file", "plant"]):
+                 ["--params-file", "plant"], ["--duration", "nan"], ["--duration", "-1"],
+                 ["--plant", "driver"], ["--layout", "composed", "--plant", "driver",
+                                         "--mode", "realtime"]):
         with pytest.raises(SystemExit) as e:
             run_graph.plan(run_graph.parse_args(args))
         assert e.value.code == 2, args
 
 
-def _call_name(node):
-    f = node.func
-    return f.id if isinstance(f, ast.Name) else getattr(f, "attr", "")
-
-
-def test_launch_file_starts_what_the_runner_starts():
-    path = ROOT / "src" / "flexlink_bringup" / "launch" / "flexlink.launch.py"
-    tree = ast.parse(path.read_text())
-    launched = {}
-    for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
-        if _call_name(call) != "Node":
-            continue
-        kw = {k.arg: k.value for k in call.keywords}
-        files = [(c.args[0].value, c.args[1].value) for c in ast.walk(kw.get("parameters",
-                 ast.List(elts=[]))) if isinstance(c, ast.Call) and _call_name(c) == "params"]
-        launched[kw["name"].value] = (kw["package"].value, kw["executable"].value, files,
-                                      kw["namespace"].value)
-    expected = {s.name: (s.package, s.executable, [(s.package, s.params_file)], "flexlink")
-                for s in graph.NODES}
-    expected["recorder"] = (*graph.RECORDER, [], "flexlink")
-    assert launched == expected
-    for s in graph.NODES:  # the files it names are the ones installed
-        assert graph.share_file(s.package, "config", s.params_file) is not None
+def test_every_layout_is_installed():
     assert os.access(executable("flexlink_bringup", "composed"), os.X_OK)
-    # layout:=loop starts the installed in-process loop instead of the three nodes
-    text = path.read_text()
-    assert '"flexlink_bringup", "loop"' in text and text.count("UnlessCondition(in_loop)") == 3
     assert os.access(executable("flexlink_bringup", "loop"), os.X_OK)
+    for s in graph.NODES:  # the files the description names are the ones installed
+        assert graph.share_file(s.package, "config", s.params_file) is not None
 
 
 def test_run_graph_starts_the_in_process_loop(tmp_path):
@@ -181,8 +159,12 @@ def test_run_graph_starts_the_in_process_loop(tmp_path):
     ref = run(Scenario(controller="diftc", duration=0.5))
     assert np.array_equal(d["xi"], ref.xi) and np.array_equal(d["varpi"], ref.varpi)
     a = run_graph.parse_args(["--loop", "--priority", "30", "--busy-wait-us", "200"])
-    argv = run_graph.loop_argv(a)
+    (loop,) = graph.processes(a.run)
+    assert loop.executable == "loop" and loop.priority == 0  # it sets its threads' own
+    argv = list(loop.arguments)
     assert argv[argv.index("--priority") + 1] == "30" and "--busy-wait-us" in argv
+    plant = graph.run_parameters(graph.spec("plant"), a.run)
+    assert plant["realtime_priority"] == 30 and plant["busy_wait"] == 200e-6
     with pytest.raises(SystemExit):
         run_graph.parse_args(["--loop", "--composed"])
 
@@ -200,7 +182,7 @@ def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):
     assert "plant: exit 0" in out and "injector: exit 0 after SIGINT" in out
     assert "fake" in (tmp_path / "plant.log").read_text().lower()
     a = run_graph.parse_args(["--plant", "driver", "--mode", "realtime"])
-    inj = run_graph.node_params(graph.spec("injector"), 1.0, plant=a.plant)
+    inj = graph.run_parameters(graph.spec("injector"), a.run)
     assert inj["deadzone.enabled"] is False
     for bad in (["--plant", "driver"], ["--plant", "driver", "--mode", "realtime",
                                         "--composed"]):

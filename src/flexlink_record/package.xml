@@ -14,8 +14,18 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>flexlink_common</exec_depend>
   <exec_depend>flexlink_study</exec_depend>
-  <!-- from PyPI (requirements.txt): mcap, mcap-ros2-support, zstandard, lz4, PyYAML, numpy,
-       foxglove-sdk (the live node) -->
+  <!-- no rosdep key, from PyPI (requirements.txt): mcap, mcap_ros2 (mcap-ros2-support),
+       foxglove (foxglove-sdk, the live node), rosbags (message definitions of a bag's
+       schemas), pyarrow (report export to Parquet) -->
+
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>flexlink_sim</exec_depend>
+  <build_depend>flexlink_common</build_depend>
+  <build_depend>python3-yaml</build_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

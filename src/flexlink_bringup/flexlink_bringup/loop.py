@@ -55,7 +55,8 @@ from flexlink_faults.injector_node import fault_values
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.plant_node import wait_until
 
-from .graph import MODES, PLANTS, nodes
+from . import graph
+from .graph import LOOP_OPTIONS, OptionError, RunOptions
 
 SWITCH_INTERVAL = 1e-4  # s: a thread waiting for the GIL gets it within this (default 5 ms)
 GUARD_NS = 150_000  # the publisher thread stops this long before the next tick
@@ -64,34 +65,15 @@ ACK_EVERY = 50  # lockstep: samples between waits for the readers' acknowledgeme
 ACK_TIMEOUT = 5.0  # s
 
 
-def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="loop", description=__doc__.split("\n\n")[0])
-    p.add_argument("--mode", choices=MODES, default="realtime")
-    p.add_argument("--duration", type=float, default=10.0,
-                   help="s of sample time; 0: until Ctrl-C")
-    p.add_argument("--plant", choices=PLANTS, default="sim")
-    p.add_argument("--controller")
-    p.add_argument("--samples-file")
-    p.add_argument("--min-subscribers", type=int, default=1,
-                   help="joint_states readers to wait for, the loop's own controller "
-                   "counted as one (as the plant's parameter): 2 waits for a recorder")
-    p.add_argument("--priority", type=int, help="SCHED_FIFO priority of the tick thread "
-                   "(the plant's realtime_priority; 0: normal scheduling)")
-    p.add_argument("--busy-wait-us", type=float, default=0.0,
-                   help="µs at the end of each period spun instead of slept (realtime; "
-                   "the plant's busy_wait)")
-    p.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE")
-    p.add_argument("--params-file", action="append", default=[], metavar="NODE:FILE")
-    a = p.parse_args(list(argv))
-    if a.busy_wait_us:
-        a.param.append(f"plant:busy_wait:={a.busy_wait_us * 1e-6!r}")
-    if a.priority is not None:
-        if not 0 <= a.priority <= 99:
-            p.error(f"--priority must be in 0..99, got {a.priority}")
-        a.param.append(f"plant:realtime_priority:={a.priority}")
-    if a.plant == "driver" and a.mode == "lockstep":
-        p.error("--plant driver runs in real time only")
-    return a
+def parse_args(argv: Sequence[str]) -> tuple[RunOptions, argparse.Namespace]:
+    """The run's options (flexlink_bringup.graph.LOOP_OPTIONS, as run_graph passes them:
+    --priority is the tick thread's, --busy-wait-us the plant's busy_wait; --mode defaults
+    to realtime) and --min-subscribers (composed's)."""
+    from .composed import parse_args as composed_args
+
+    # the loop's own default is real time (run_graph and launch always say which)
+    return composed_args(argv, "loop", LOOP_OPTIONS,
+                         lambda p: p.set_defaults(mode="realtime"))
 
 
 # -- the publisher side -------------------------------------------------------------------
@@ -408,14 +390,12 @@ def fifo(priority: int) -> bool:
 
 # -- process ------------------------------------------------------------------------------
 def main(argv: Sequence[str] | None = None) -> int:
-    a = parse_args(sys.argv[1:] if argv is None else argv)
+    options, a = parse_args(sys.argv[1:] if argv is None else argv)
     from .composed import node_classes, overrides
 
-    a.samples_file = a.samples_file or ""
-    specs = nodes(a.plant)
     try:
-        params = {s.name: overrides(s, a) for s in specs}
-    except (ConfigError, ValueError, TypeError) as e:
+        params = {c.spec.name: overrides(c) for c in graph.node_configs(options)}
+    except (ConfigError, OptionError, ValueError, TypeError) as e:
         print(f"[loop] configuration error: {e}", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     classes = node_classes()

@@ -1,77 +1,87 @@
-"""The flexlink graph for `ros2 launch flexlink_bringup flexlink.launch.py` (full ROS installs).
+"""The flexlink graph for `ros2 launch` (full ROS installs): a thin shell over
+flexlink_bringup.graph, the one description run_graph uses too.
 
-    ros2 launch flexlink_bringup flexlink.launch.py mode:=lockstep controller:=diftc
+    ros2 launch flexlink_bringup flexlink.launch.py mode:=lockstep controller:=diftc \
+        duration:=10 record:=run.mcap
+    ros2 launch flexlink_bringup flexlink.launch.py plant:=driver mode:=realtime \
+        params_file:=plant:$(ros2 pkg prefix flexlink_hardware)/share/flexlink_hardware/config/\
+driver_fake.yaml
+    ros2 launch flexlink_bringup flexlink.launch.py --show-args     # every option
 
-Starts the same executables with the same shipped parameter files as run_graph
-(flexlink_bringup.graph.NODES); mode realtime | lockstep (lockstep: the plant publishes
-/clock, the controller and the injector run on sim time); duration (s, 0: until stopped).
-
-layout:=processes (default) starts the three nodes as three processes; layout:=loop starts
-the in-process control loop instead (flexlink_bringup loop: the same three nodes, parameter
-files and topics in one process, one real-time thread; run_graph --loop), with
-priority:=N (SCHED_FIFO, 0: normal) and busy_wait_us:=U. The rig's recommended layout is
-the loop (docs/hardware.md).
+Every option of run_graph is a launch argument of the same name (graph.OPTIONS): mode,
+duration, controller, record, samples_file, plant, layout (processes | composed | loop: the
+in-process control loop, the rig's recommended layout), priority, busy_wait_us, params_file
+(NODE:FILE, space-separated), param (NODE:NAME:=VALUE, ';'-separated), stop_timeout. The
+processes, their arguments and parameter files, the recorder first and the plant's wait for it are
+graph.processes(); what each exit means is graph.exit_verdict(): the plant ending after its
+duration ends the launch (every node gets SIGINT, the recorder closes its bag); a node that
+fails (e.g. controller:=lqr exits 2 at start, with its message) or ends early ends the
+launch with a non-zero status.
 """
 
+from functools import partial
+
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess
-from launch.conditions import IfCondition, UnlessCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    LogInfo,
+    OpaqueFunction,
+    RegisterEventHandler,
+)
+from launch.event_handlers import OnProcessExit, OnShutdown
+from launch.events import Shutdown
+from launch.events.process import ShutdownProcess
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.substitutions import FindPackagePrefix, FindPackageShare
+
+from flexlink_bringup import graph
 
 
 def generate_launch_description() -> LaunchDescription:
-    mode = LaunchConfiguration("mode")
-    in_loop = PythonExpression(["'", LaunchConfiguration("layout"), "' == 'loop'"])
-    recording = PythonExpression(["'", LaunchConfiguration("record"), "' != ''"])
-    sim_time = PythonExpression(["'", mode, "' == 'lockstep'"])
+    arguments = [DeclareLaunchArgument(o.name, default_value=o.default, description=o.help,
+                                       **({"choices": list(o.choices)} if o.choices else {}))
+                 for o in graph.OPTIONS]
+    return LaunchDescription([*arguments, OpaqueFunction(function=_run)])
 
-    def params(package: str, file: str) -> PathJoinSubstitution:
-        return PathJoinSubstitution([FindPackageShare(package), "config", file])
 
-    return LaunchDescription([
-        DeclareLaunchArgument("mode", default_value="realtime",
-                              description="realtime | lockstep"),
-        DeclareLaunchArgument("controller", default_value="diftc",
-                              description="diftc | pdc | bc | ftc"),
-        DeclareLaunchArgument("duration", default_value="0.0",
-                              description="s of sample time, then the plant ends; 0: never"),
-        DeclareLaunchArgument("record", default_value="",
-                              description="record the run to this MCAP path (flexlink_record)"),
-        DeclareLaunchArgument("layout", default_value="processes",
-                              description="processes (three) | loop (the in-process loop)"),
-        DeclareLaunchArgument("priority", default_value="0",
-                              description="loop: SCHED_FIFO priority of its tick thread"),
-        DeclareLaunchArgument("busy_wait_us", default_value="0",
-                              description="loop: µs of each period spun instead of slept"),
-        Node(package="flexlink_record", executable="recorder", name="recorder",
-             namespace="flexlink", output="screen",
-             arguments=["--output", LaunchConfiguration("record")],
-             condition=IfCondition(recording)),
-        Node(package="flexlink_faults", executable="injector", name="injector",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_faults", "injector_node.yaml"),
-                         {"use_sim_time": sim_time}],
-             condition=UnlessCondition(in_loop)),
-        Node(package="flexlink_control", executable="controller", name="controller",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_control", "controller.yaml"),
-                         {"use_sim_time": sim_time,
-                          "controller": LaunchConfiguration("controller")}],
-             condition=UnlessCondition(in_loop)),
-        Node(package="flexlink_sim", executable="plant", name="plant",
-             namespace="flexlink", output="screen",
-             parameters=[params("flexlink_sim", "plant.yaml"),
-                         {"mode": mode, "duration": LaunchConfiguration("duration")}],
-             condition=UnlessCondition(in_loop)),
-        ExecuteProcess(
-            cmd=[PathJoinSubstitution([FindPackagePrefix("flexlink_bringup"), "lib",
-                                       "flexlink_bringup", "loop"]),
-                 "--mode", mode, "--duration", LaunchConfiguration("duration"),
-                 "--controller", LaunchConfiguration("controller"),
-                 "--min-subscribers", PythonExpression(["2 if ", recording, " else 1"]),
-                 "--priority", LaunchConfiguration("priority"),
-                 "--busy-wait-us", LaunchConfiguration("busy_wait_us")],
-            output="screen", condition=IfCondition(in_loop)),
-    ])
+def _run(context) -> list:  # noqa: ANN001 (a launch.LaunchContext)
+    """The run's actions, once the launch arguments have their values."""
+    options = graph.options_from_text(
+        {o.name: LaunchConfiguration(o.name).perform(context) for o in graph.OPTIONS})
+    state: dict = {"stopping": False, "first": [], "first_names": set(), "running": set()}
+    actions: list = [RegisterEventHandler(OnShutdown(
+        on_shutdown=lambda event, context: state.update(stopping=True)))]
+    for p in graph.processes(options):
+        state["running"].add(p.name)
+        node = Node(package=p.package, executable=p.executable, exec_name=p.name,
+                    **({"name": p.node, "namespace": graph.NAMESPACE} if p.node else {}),
+                    arguments=list(p.arguments), ros_arguments=list(p.ros_arguments) or None,
+                    output="screen", sigterm_timeout=str(options.stop_timeout),
+                    **({"prefix": f"chrt --fifo {p.priority}"} if p.priority else {}))
+        if not p.stops_last:
+            state["first"].append(node)  # stopped first; the recorder once they have ended
+            state["first_names"].add(p.name)
+        actions += [node, RegisterEventHandler(OnProcessExit(
+            target_action=node, on_exit=partial(_on_exit, p, options, state)))]
+    return actions
+
+
+def _on_exit(process: graph.Process, options: graph.RunOptions, state: dict,
+             event, context) -> list:  # noqa: ANN001 (launch's ProcessExited, LaunchContext)
+    """graph.exit_verdict, as launch actions: a failure raises (launch then shuts down
+    and exits 1, naming it); the plant's end stops the graph's other nodes (SIGINT), and
+    once they have ended the launch shuts down, stopping the recorder last (exit 0)."""
+    state["running"].discard(process.name)
+    verdict = graph.exit_verdict(process, event.returncode, state["stopping"], options)
+    if not verdict.ok:
+        raise RuntimeError(f"{process.name} failed: {verdict.text}")
+    out = [LogInfo(msg=f"[flexlink] {process.name}: {verdict.text}"
+                   + ("; stopping the graph, the recorder last" if verdict.ends_run else ""))]
+    if verdict.ends_run:
+        state["stopping"] = True
+        out.append(EmitEvent(event=ShutdownProcess(
+            process_matcher=lambda action: any(action is n for n in state["first"]))))
+    if state["stopping"] and not state["running"] & state["first_names"]:
+        out.append(EmitEvent(event=Shutdown(reason="the plant ended the run")))
+    return out

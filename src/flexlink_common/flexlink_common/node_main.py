@@ -34,6 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 
 from .network import network_env
+from .ros_args import ArgumentError, check_arguments
 from .validation import ConfigError
 
 EXIT_CONFIG = 2
@@ -75,6 +76,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
     """
     default_network_env()
     stop = threading.Event()
+    try:  # rcl would refuse these with a raw exception, or not at all
+        check_arguments(sys.argv if args is None else args)
+    except ArgumentError as e:
+        print(f"[{_prog()}] configuration error: {e}", file=sys.stderr, flush=True)
+        return EXIT_CONFIG
     try:
         # SIGINT/SIGTERM end the spin loop below with the context still valid, so the nodes
         # can log and finish (a plant writes its samples file) before rclpy shuts down

@@ -40,7 +40,7 @@ from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
-from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
+from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from flexlink_control.factory import make_controller
 from flexlink_control.gains import GAINS, validate_gains
 from flexlink_control.step import Command, ControlStep, check_xi_d
@@ -53,7 +53,7 @@ class ControllerNode(Node):
         publishers itself; no joint_states subscription then."""
         super().__init__("controller", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME)
         self.executor_kind = p["executor"]
         self.wire = tp.Wire(p["cdr"])
         name = p["controller"]

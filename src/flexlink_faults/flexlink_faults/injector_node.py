@@ -46,10 +46,10 @@ from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import positive
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
-from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS
-from flexlink_faults.step import STAGES, ActuatorStep, Applied, switchable
+from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
+from flexlink_faults.step import ActuatorStep, Applied, switchable
 
-RUNTIME_SWITCHES = tuple(f"{stage}.enabled" for stage in STAGES)  # settable while running
+RUNTIME_SWITCHES = RUNTIME  # settable while running (injector_params.RUNTIME)
 
 
 def fault_values(a: Applied) -> dict[str, float]:
@@ -65,7 +65,7 @@ class InjectorNode(Node):
         publishers itself; no torque_command subscription then."""
         super().__init__("injector", namespace=tp.NAMESPACE,
                          automatically_declare_parameters_from_overrides=True, **node_options)
-        p = read_parameters(self, DEFAULTS, DESCRIPTIONS)
+        p = read_parameters(self, DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME)
         self.executor_kind = p["executor"]
         self.wire = tp.Wire(p["cdr"])
         try:

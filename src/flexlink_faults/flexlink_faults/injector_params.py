@@ -6,7 +6,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from flexlink_common.param_file import TIME, Range
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
+from flexlink_faults.step import STAGES
 
 DEFAULTS: dict[str, Any] = {
     **INJECTOR_DEFAULTS,  # deadzone.*, faults.*
@@ -51,8 +53,28 @@ DESCRIPTIONS: dict[str, str] = {
            "(flexlink_common.cdr) | false: JointState objects",
 }
 
+RANGES: dict[str, Range] = {
+    "deadzone.d_r": (0.0, None),
+    "deadzone.d_l": (0.0, None),
+    "deadzone.rho_r": (0.0, None),
+    "deadzone.rho_l": (None, 0.0),
+    "faults.paper40.phi": (0.0, 1.0),
+    "faults.paper40.rate": (0.0, None),
+    "faults.paper40.horizon": (0.0, None),
+    "faults.intervals.phi": (0.0, 1.0),
+    "faults.intervals.bias_rate": (0.0, None),
+    "faults.intervals.bias_frequency_hz": (0.0, None),
+    "faults.random.seed": (0, None),
+    "faults.random.horizon": (0.0, None),
+    "sample_period": TIME,
+    "command_timeout": TIME,
+}
+RUNTIME: tuple[str, ...] = tuple(f"{stage}.enabled" for stage in STAGES)
+"""The parameters that may change while the node runs (the others are read-only): each
+stage switched on or off (flexlink_faults.step)."""
+
 PARAM_FILES = [("injector_node.yaml", "Parameters of the fault-injector node (flexlink_faults "
                 "injector): the paper's dead-zone (5) and faults (40).", DEFAULTS,
-                DESCRIPTIONS)]
+                DESCRIPTIONS, RANGES)]
 USAGE = ("ros2 run flexlink_faults injector --ros-args --params-file "
          "share/flexlink_faults/config/{name} [-p faults.kind:=none]")
