@@ -5,12 +5,27 @@ import math
 import numpy as np
 import pytest
 
-from flexlink_control.adaptive import sigma_hat_step
+from flexlink_control.adaptive import bounded_step
+from flexlink_control.adaptive import proj as proj_component
 from flexlink_control.inverse import Sigma_l, Sigma_r, inverse, zeta_hat
-from flexlink_control.projection import Box, proj
+from flexlink_control.ops import ARRAY, SCALAR
+from flexlink_control.projection import Box
 from flexlink_faults.deadzone import DeadZone
 
 OMEGA = Box((0.8, 0.17, 0.8, -0.25), (1.2, 0.23, 1.2, -0.18))
+LO, HI = np.array(OMEGA.lower), np.array(OMEGA.upper)
+
+
+def proj(x, v, box):
+    """Proj_Omega on the 4-vector (the array ops), checked against the float ops."""
+    p = proj_component(np.asarray(x, float), np.asarray(v, float), LO, HI, ARRAY)
+    assert list(p) == [proj_component(float(a), float(b), lo, hi, SCALAR)
+                       for a, b, lo, hi in zip(x, v, box.lower, box.upper, strict=True)]
+    return p
+
+
+def sigma_hat_step(x, rate, h, box):
+    return bounded_step(np.asarray(x, float), np.asarray(rate, float), h, LO, HI, ARRAY)
 
 
 def _grid():

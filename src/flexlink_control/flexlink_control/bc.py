@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from flexlink_control.base import ControllerBase, ControlOutput, Sample
+from typing import Any
+
+from flexlink_control.base import ControllerBase, Sample
 from flexlink_control.boundary import boundary_signal, tracking_error
 from flexlink_control.gains import BcGains
 
@@ -20,17 +22,15 @@ class BC(ControllerBase):
 
     name = "bc"
 
-    def __init__(self, gains: BcGains | None = None, *, sample_period: float, xi_d: float) -> None:
-        super().__init__(sample_period=sample_period, xi_d=xi_d)
+    def __init__(self, gains: BcGains | None = None, **kw: Any) -> None:
+        """kw: ControllerBase's (sample_period, xi_d, u_max, max_gap)."""
+        super().__init__(**kw)
         self.gains = gains if gains is not None else BcGains()
+        self.reset()
 
-    def update(self, s: Sample) -> ControlOutput:
-        self.check_sample(s)
+    def static_output(self, s: Sample) -> tuple[float, dict[str, float]]:
         g = self.gains
-        xi_e = tracking_error(s.xi, self.xi_d)
+        xi_e = tracking_error(s.xi, self._xi_d)
         U_b = boundary_signal(s.xi_dot, xi_e, g.eta, g.delta)
         u = -boundary_feedback(g, U_b, s.xi_dot, xi_e, s.c_l)
-        return ControlOutput(u=u, state={"U_b": U_b, "u": u})
-
-    def reset(self) -> None:
-        """Nothing to reset."""
+        return u, {"U_b": U_b, "u": u}

@@ -60,7 +60,7 @@ class ControllerNode(Node):
             timeout_ns = period_to_ns(float(p["sample_timeout"]), "sample_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
-        self.counts = {"unusable": 0, "repeat": 0, "restart": 0}
+        self.counts = {"unusable": 0, "law_fault": 0, "repeat": 0, "restart": 0}
         self.said = CountedLog(self.get_logger(), self.counts)
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
             self, tp.JOINT_STATES, timeout_ns, self.counts, self.law.reset,
@@ -94,7 +94,8 @@ class ControllerNode(Node):
             self._said_period = True
             self.get_logger().warning(
                 f"samples {t_ns - last_ns} ns apart, sample_period is "
-                f"{self.period_ns} ns: the adaptive laws step by sample_period (said once)")
+                f"{self.period_ns} ns: the adaptive laws integrate over the real gap, and hold "
+                f"across gaps over {self.law.max_gap} s (said once)")
         answer = self._answer(t_ns, msg)
         self.input.answered(t_ns, answer)
         self._publish(*answer)
@@ -102,10 +103,14 @@ class ControllerNode(Node):
     def _answer(self, t_ns: int, msg: JointState) -> tuple[JointState, JointState | None]:
         try:
             s = tp.sensor_sample(msg)
-            out = self.law.update(Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l))
+            out = self.law.update(Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l, t_ns))
         except ValueError as e:  # MessageLayoutError, or the law refusing a non-finite value
             self.said.warn("unusable",
                            f"unusable sample at t={t_ns} ns answered with zero torque: {e}")
+            return tp.torque_msg(t_ns, 0.0), None
+        if out.fault:
+            self.said.warn("law_fault", f"arithmetic fault in the law at t={t_ns} ns: answered "
+                           "with zero torque, adaptive states held")
             return tp.torque_msg(t_ns, 0.0), None
         return tp.torque_msg(t_ns, out.u), self._state_msg(t_ns, out.state)
 

@@ -40,6 +40,8 @@ _GAIN_TEXT = {
     "omega_leak": "[choice] zero: (22) as written | initial: leak toward omega_hat(0) (Lemma 1)",
     "T": "N: the plant's axial tension, as the law uses it",
     "I": "kg m^2: the plant's hub inertia, as the law uses it",
+    "omega_hat_max": "[choice] upper bound of omega_hat (projection; lower bound 0)",
+    "aleph_hat_max": "[choice] N m: upper bound of aleph_hat (projection; lower bound 0)",
     "k_d": "k_d: rate gain of PDC",
     "k_p": "k_p: angle gain of PDC",
 }

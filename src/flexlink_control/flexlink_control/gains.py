@@ -49,6 +49,12 @@ class _Gains:
         """Cross-field checks."""
 
 
+def _check_bound(where: str, key: str, initial: float, upper: float) -> None:
+    """An adaptive state's initial value must lie in its bounds [0, upper]."""
+    if initial > upper:
+        raise ValueError(f"{where}: {key}0={initial!r} exceeds {key}_max={upper!r}")
+
+
 @dataclass(frozen=True)
 class DiftcGains(_Gains):
     """DIFTC (19)-(24), section 5; rho_h, Gamma_sigma, omega_leak are [choice] parameters."""
@@ -56,7 +62,7 @@ class DiftcGains(_Gains):
     NAME: ClassVar[str] = "diftc"
     POSITIVE: ClassVar[tuple[str, ...]] = (
         "eta", "delta", "gamma", "k_xi", "r", "k", "k1", "phi_aleph", "phi_omega",
-        "omega_hat0", "rho_h", "I",
+        "omega_hat0", "rho_h", "I", "omega_hat_max", "aleph_hat_max",
     )  # fmt: skip
     NON_NEGATIVE: ClassVar[tuple[str, ...]] = ("aleph_hat0", "T")
     VECTORS: ClassVar[tuple[str, ...]] = ("sigma_hat0", "Omega_lower", "Omega_upper")
@@ -81,8 +87,12 @@ class DiftcGains(_Gains):
     omega_leak: str = "zero"
     T: float = 0.01
     I: float = 0.0038
+    omega_hat_max: float = 5.0
+    aleph_hat_max: float = 5.0
 
     def _check(self, where: str) -> None:
+        _check_bound(where, "omega_hat", self.omega_hat0, self.omega_hat_max)
+        _check_bound(where, "aleph_hat", self.aleph_hat0, self.aleph_hat_max)
         g = self.Gamma_sigma
         if isinstance(g, (list, tuple, np.ndarray)):
             g = real_vector(where, "Gamma_sigma", g, 4)
@@ -150,10 +160,15 @@ class FtcGains(BcGains):
     """FTC, section 6: BC's gains plus the omega_hat law."""
 
     NAME: ClassVar[str] = "ftc"
-    POSITIVE: ClassVar[tuple[str, ...]] = (*BcGains.POSITIVE, "phi_omega", "omega_hat0")
+    POSITIVE: ClassVar[tuple[str, ...]] = (*BcGains.POSITIVE, "phi_omega", "omega_hat0",
+                                           "omega_hat_max")
 
     phi_omega: float = 0.1
     omega_hat0: float = 1.0
+    omega_hat_max: float = 5.0
+
+    def _check(self, where: str) -> None:
+        _check_bound(where, "omega_hat", self.omega_hat0, self.omega_hat_max)
 
 
 GAINS: dict[str, type[_Gains]] = {

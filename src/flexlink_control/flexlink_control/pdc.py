@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from flexlink_control.base import ControllerBase, ControlOutput, Sample
+from typing import Any
+
+from flexlink_control.base import ControllerBase, Sample
 from flexlink_control.boundary import tracking_error
 from flexlink_control.gains import PdcGains
 
@@ -17,15 +19,13 @@ class PDC(ControllerBase):
 
     name = "pdc"
 
-    def __init__(self, gains: PdcGains | None = None, *, sample_period: float, xi_d: float) -> None:
-        super().__init__(sample_period=sample_period, xi_d=xi_d)
+    def __init__(self, gains: PdcGains | None = None, **kw: Any) -> None:
+        """kw: ControllerBase's (sample_period, xi_d, u_max, max_gap)."""
+        super().__init__(**kw)
         self.gains = gains if gains is not None else PdcGains()
+        self.reset()
 
-    def update(self, s: Sample) -> ControlOutput:
-        self.check_sample(s)
-        xi_e = tracking_error(s.xi, self.xi_d)
+    def static_output(self, s: Sample) -> tuple[float, dict[str, float]]:
+        xi_e = tracking_error(s.xi, self._xi_d)
         u = pd_law(s.xi_dot, xi_e, self.gains.k_d, self.gains.k_p)
-        return ControlOutput(u=u, state={"u": u})
-
-    def reset(self) -> None:
-        """Nothing to reset."""
+        return u, {"u": u}

@@ -1,4 +1,5 @@
-"""The box Omega for sigma_hat and the projection Proj_Omega of (24) (model.md section 5)."""
+"""The box Omega for sigma_hat of (24) (model.md section 5); its projection Proj_Omega,
+one component at a time, is flexlink_control.adaptive.proj."""
 
 from __future__ import annotations
 
@@ -55,16 +56,3 @@ class Box:
         return tuple([min(max(float(v), lo), hi)
                       for v, lo, hi in zip(x, self.lower, self.upper, strict=True)])
 
-
-def proj(
-    sigma_hat: Sequence[float] | np.ndarray, update: Sequence[float] | np.ndarray, box: Box
-) -> tuple[float, ...]:
-    """Proj_Omega of (24): drop each component of update that points out of Omega from its face.
-
-    Component i is set to 0 when sigma_hat_i >= upper_i and update_i > 0, or
-    sigma_hat_i <= lower_i and update_i < 0; every other component is kept unchanged.
-    """
-    return tuple([
-        0.0 if (x >= hi and v > 0.0) or (x <= lo and v < 0.0) else float(v)
-        for x, v, lo, hi in zip(sigma_hat, update, box.lower, box.upper, strict=True)
-    ])

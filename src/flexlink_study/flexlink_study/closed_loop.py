@@ -76,7 +76,7 @@ def run(sc: Scenario, progress: Callable[[float], None] | None = None) -> RunDat
     """Simulate a scenario; ``progress(fraction)`` is called about 20 times."""
     plant = Plant(sc.plant)
     ctrl = make_controller(sc.controller, sc.gains, sample_period=sc.plant.period,
-                           xi_d=sc.xi_d)
+                           xi_d=sc.xi_d, u_max=sc.plant.torque_limit)
     inj = make_injector(sc.injector, sc.plant.period)
     rec = RunRecorder(sc.controller, sc.describe())
     n = sc.n_samples
@@ -86,7 +86,7 @@ def run(sc: Scenario, progress: Callable[[float], None] | None = None) -> RunDat
     for k in range(n):
         t = plant.t
         m = plant.sample()
-        out = ctrl.update(Sample(t, m.xi, m.xi_dot, m.c_l))
+        out = ctrl.update(Sample(t, m.xi, m.xi_dot, m.c_l, plant.t_ns))
         a = inj.apply(plant.t_ns, out.u)
         rec.add(t=t, xi=m.xi, xi_dot=m.xi_dot, c_l=m.c_l, c_l_dot=m.c_l_dot, xi_d=ctrl.xi_d,
                 u=out.u, U=a.U, varpi=a.varpi, fault_active=a.fault.active, state=out.state)
