@@ -99,8 +99,8 @@ def test_bad_torque_applied_is_never_applied(tmp_path):
 
 
 def test_bad_torque_command_is_never_applied(tmp_path):
-    """The probe plays the controller; the injector zeroes non-finite commands, the plant
-    clips what exceeds its limit."""
+    """The probe plays the controller; the injector zeroes non-finite commands and keeps
+    what it applies inside the actuator's range (torque_limit), before the plant's own clip."""
     n = 121
     samples = tmp_path / "samples.npz"
     with allocate_domain() as domain, Probe(domain) as probe:
@@ -126,12 +126,13 @@ def test_bad_torque_command_is_never_applied(tmp_path):
     assert plant.proc.returncode == 0, plant.log_path.read_text()
     values = [tp.torque_value(m)[1] for _, m in applied]
     assert len(values) == n and all(math.isfinite(v) for v in values)
+    assert max(abs(v) for v in values) <= LIMIT
     d = np.load(samples)
     assert np.all(np.isfinite(d["varpi"])) and np.max(np.abs(d["varpi"])) <= LIMIT
     assert np.all(np.isfinite(d["xi"])) and np.all(np.isfinite(d["c_l"]))
     nonfinite = sum(not math.isfinite(BAD_TORQUES[k % 6]) for k in range(n))
     assert "non-finite torque_command" in inj_out and f"'nonfinite': {nonfinite}" in inj_out
-    assert json.loads(str(d["stats"]))["clipped"] > 0
+    assert "clipped" not in json.loads(str(d["stats"]))  # nothing out of range reached it
 
 
 @pytest.fixture

@@ -5,7 +5,10 @@ Both relays follow one protocol, written here once:
 * an input that comes back after a silence is said once ("<topic> resumed after ...");
 * a repeated stamp (the lockstep plant re-sent a sample whose answer it never got) is
   answered again with the cached answer, without stepping the relay's state twice;
-* a stamp that went back (the plant restarted) is said, and the relay resets;
+* a restart (the plant's clock back at 0, or a jump back confirmed by the next stamp) is
+  said, and the relay resets;
+* a negative, backwards or far-future stamp is refused (not answered), counted and said at
+  a throttled rate: one bad stamp never moves the relay's timeline;
 * silence longer than the timeout is said once (:meth:`RelayInput.check_silence`).
 
 The bookkeeping itself is :mod:`liveness` (no rclpy); this module adds the logging.
@@ -19,7 +22,8 @@ from typing import Generic, TypeVar
 
 from rclpy.node import Node
 
-from .liveness import NEW, REPEAT, RESTART, SilenceMonitor, StampGate
+from .counted_log import CountedLog
+from .liveness import NEW, REFUSED, REPEAT, RESTART, SilenceMonitor, StampGate
 
 T = TypeVar("T")
 
@@ -37,6 +41,9 @@ class RelayInput(Generic[T]):
         self.counts = counts
         counts.setdefault(REPEAT, 0)
         counts.setdefault(RESTART, 0)
+        for kind in REFUSED:
+            counts.setdefault(f"stamp_{kind}", 0)
+        self._said = CountedLog(node.get_logger(), counts)
         self._on_restart = on_restart
         self._restart_text = restart_text
         self._republish = republish
@@ -51,11 +58,16 @@ class RelayInput(Generic[T]):
         return self.gate.counts[NEW]
 
     def admit(self, t_ns: int) -> bool:
-        """Note an arrival stamped t_ns; False when it was a repeat, already answered."""
+        """Note an arrival stamped t_ns; False when it was a repeat, already answered, or a
+        refused stamp (not to be answered)."""
         gap = self.silence.arrived(time.monotonic_ns())
         if gap is not None:
             self.node.get_logger().info(f"{self.topic} resumed after {gap / 1e9:.3f} s")
         kind = self.gate.classify(t_ns)
+        if kind in REFUSED:
+            self._said.warn(f"stamp_{kind}", f"{self.topic} stamped t={t_ns} ns refused: "
+                            f"{kind} (last answered t={self.gate.last_ns} ns)")
+            return False
         if kind == REPEAT and self.gate.answer is not None:
             self.counts[REPEAT] += 1
             self._republish(self.gate.answer)

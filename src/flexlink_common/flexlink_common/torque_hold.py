@@ -9,7 +9,11 @@ hold over [t_k, t_{k+1}). :class:`TorqueHold` keeps the latest torque_applied:
 * watchdog: nothing fresh (a stamp newer than the last one) for ``watchdog_ns``: zero
   torque, said once (``tripped``); the next fresh torque ends it (``recovered``);
 * every received value goes through ``sanitize`` first (non-finite → 0, out of range →
-  clipped, counted by status): a bad value is never held.
+  clipped, counted by status): a bad value is never held;
+* stamps are checked against the plant's own sample clock (``clock_ns``, the stamp of its
+  current sample): a torque stamped after it (it answers no sample yet sent) or before 0
+  is refused ("future", "negative"), so one bad stamp can never make the real torques
+  after it look stale and latch the watchdog.
 """
 
 from __future__ import annotations
@@ -39,14 +43,23 @@ class TorqueHold:
         self.started_ns: int | None = None
         self.tripped = False
         self.counts = {"on_time": 0, "late": 0, "watchdog": 0, "stale": 0, "nonfinite": 0,
-                       "clipped": 0, "trips": 0}
+                       "clipped": 0, "trips": 0, "future": 0, "negative": 0}
 
     def start(self, now_ns: int) -> None:
         """The first sample went out: the watchdog runs from now."""
         self.started_ns = now_ns
 
-    def receive(self, stamp_ns: int, value: float, now_ns: int) -> tuple[str, bool]:
-        """A torque_applied arrived. Returns (sanitize status or "stale", recovered)."""
+    def receive(self, stamp_ns: int, value: float, now_ns: int, clock_ns: int
+                ) -> tuple[str, bool]:
+        """A torque_applied arrived while the plant's current sample is stamped clock_ns.
+        Returns (sanitize status, or "stale", "future", "negative" for a refused stamp;
+        recovered)."""
+        if stamp_ns < 0:
+            self.counts["negative"] += 1
+            return "negative", False
+        if stamp_ns > clock_ns:
+            self.counts["future"] += 1
+            return "future", False
         if self.stamp_ns is not None and stamp_ns <= self.stamp_ns:
             self.counts["stale"] += 1
             return "stale", False

@@ -35,9 +35,11 @@ from flexlink_common import topics as tp
 from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
+from flexlink_common.plausibility import Plausibility, PlausibilityBounds
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns, seconds
+from flexlink_common.validation import positive
 from flexlink_control.base import Sample
 from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
 from flexlink_control.factory import make_controller
@@ -56,11 +58,18 @@ class ControllerNode(Node):
             gains = validate_gains(name, p[name] if name in GAINS else {})
             period = float(p["sample_period"])
             self.period_ns = period_to_ns(period, "sample_period")
-            self.law = make_controller(name, gains, sample_period=period, xi_d=p["xi_d"])
+            self.plausibility = Plausibility(
+                PlausibilityBounds.from_mapping(p["plausibility"]), self.period_ns)
+            self.law = make_controller(
+                name, gains, sample_period=period,
+                xi_d=check_xi_d(p["xi_d"], self.plausibility.bounds.xi_max),
+                u_max=positive("parameter", "u_max", p["u_max"]),
+                max_gap=positive("parameter", "max_sample_gap", p["max_sample_gap"]))
             timeout_ns = period_to_ns(float(p["sample_timeout"]), "sample_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
-        self.counts = {"unusable": 0, "law_fault": 0, "repeat": 0, "restart": 0}
+        self.counts = {"unusable": 0, "implausible": 0, "law_fault": 0, "repeat": 0,
+                       "restart": 0}
         self.said = CountedLog(self.get_logger(), self.counts)
         self.input: RelayInput[tuple[JointState, JointState | None]] = RelayInput(
             self, tp.JOINT_STATES, timeout_ns, self.counts, self.law.reset,
@@ -103,7 +112,14 @@ class ControllerNode(Node):
     def _answer(self, t_ns: int, msg: JointState) -> tuple[JointState, JointState | None]:
         try:
             s = tp.sensor_sample(msg)
-            out = self.law.update(Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l, t_ns))
+            sample = Sample(seconds(t_ns), s.xi, s.xi_dot, s.c_l, t_ns)
+            self.law.check_sample(sample)  # a non-finite value: unusable
+            why = self.plausibility.check(t_ns, s.xi, s.xi_dot, s.c_l)
+            if why:
+                self.said.warn("implausible", f"implausible sample at t={t_ns} ns refused "
+                               f"({why}): zero torque, the laws do not see it")
+                return tp.torque_msg(t_ns, 0.0), None
+            out = self.law.update(sample)
         except ValueError as e:  # MessageLayoutError, or the law refusing a non-finite value
             self.said.warn("unusable",
                            f"unusable sample at t={t_ns} ns answered with zero torque: {e}")
@@ -132,11 +148,10 @@ class ControllerNode(Node):
                 return SetParametersResult(
                     successful=False, reason=f"{prm.name} can only be set at start")
             if prm.name == "xi_d":
-                v = prm.value
-                if isinstance(v, bool) or not isinstance(v, (int, float)) \
-                        or not math.isfinite(v):
-                    return SetParametersResult(
-                        successful=False, reason=f"xi_d must be a finite number, got {v!r}")
+                try:
+                    check_xi_d(prm.value, self.plausibility.bounds.xi_max)
+                except ValueError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
         for prm in params:
             if prm.name == "xi_d":
                 self.law.xi_d = float(prm.value)
@@ -146,6 +161,17 @@ class ControllerNode(Node):
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""
         self.get_logger().info(f"controller done: {self.input.new_count} samples, {self.counts}")
+
+
+def check_xi_d(value: object, xi_max: float) -> float:
+    """A reference angle: a finite number within +-xi_max (the plausible range), else
+    ValueError naming xi_d (xi_d = 1e6 gave u = 1.55e38; 1e300 crashed the law)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise ValueError(f"xi_d must be a finite number, got {value!r}")
+    if abs(value) > xi_max:
+        raise ValueError(f"xi_d = {value!r} rad is outside +-plausibility.xi_max = {xi_max} rad")
+    return float(value)
 
 
 def main(args: list[str] | None = None) -> int:

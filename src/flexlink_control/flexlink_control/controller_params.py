@@ -7,6 +7,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from flexlink_common.plausibility import DEFAULTS as PLAUSIBILITY
+from flexlink_common.plausibility import DESCRIPTIONS as PLAUSIBILITY_TEXT
+from flexlink_control.base import MAX_GAP_PERIODS, ControllerBase
 from flexlink_control.gains import GAINS, to_dict
 
 DEFAULTS: dict[str, Any] = {
@@ -14,7 +17,10 @@ DEFAULTS: dict[str, Any] = {
     "xi_d": math.pi / 4,
     "sample_period": 1e-3,
     "sample_timeout": 0.5,
+    "u_max": ControllerBase.U_MAX,
+    "max_sample_gap": MAX_GAP_PERIODS * 1e-3,
     "executor": "events",
+    "plausibility": dict(PLAUSIBILITY),
     **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
 }
 RUNTIME = ("xi_d", "use_sim_time")
@@ -48,9 +54,14 @@ _GAIN_TEXT = {
 
 DESCRIPTIONS: dict[str, str] = {
     "controller": "diftc | pdc | bc | ftc: the law, with its gains from the section of that name",
-    "xi_d": "rad: reference hub angle xi_d (pi/4); may be set while running",
+    "xi_d": "rad: reference hub angle xi_d (pi/4), within +-plausibility.xi_max; may be set "
+            "while running",
     "sample_period": "s: the plant's period (the adaptive laws' nominal Euler step)",
     "sample_timeout": "s without joint_states before saying they stopped",
+    "u_max": "N m: the actuator's range; u is limited to it before it leaves the controller",
+    "max_sample_gap": "s: the adaptive laws integrate over the real time between samples up "
+                      "to this gap, and hold across a longer one (a missing or late sample)",
+    **PLAUSIBILITY_TEXT,
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
     **{f"{name}.{key}": f"{name}: {_GAIN_TEXT[key]}"
        for name, cls in GAINS.items() for key in to_dict(cls())},

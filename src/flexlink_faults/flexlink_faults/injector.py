@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from flexlink_common.timebase import period_to_ns
-from flexlink_common.validation import boolean, check_keys, real_vector
+from flexlink_common.validation import boolean, check_keys, positive, real_vector
 from flexlink_faults.biases import ConstantBias, ExpDecayBias, SineBias
 from flexlink_faults.deadzone import DeadZone
 from flexlink_faults.schedules import (
@@ -43,6 +43,7 @@ from flexlink_faults.schedules import (
     RandomRecurringFaults,
     StuckActuator,
 )
+from flexlink_sim.plant import PlantConfig, sanitize_torque
 
 KINDS = ("none", "paper40", "intervals", "random", "stuck")
 BIAS_KINDS = ("constant", "exp_decay", "sine")
@@ -56,6 +57,9 @@ def _defaults_of(cls: type, **given: Any) -> dict[str, Any]:
         out[name] = list(v) if isinstance(v, tuple) else (0.0 if v is None else v)
     return out
 
+
+TORQUE_LIMIT = PlantConfig.torque_limit
+"""Default actuator range (N m): the simulated plant's torque_limit."""
 
 DEFAULTS: dict[str, Any] = {
     "deadzone": {"enabled": True, **asdict(DeadZone())},
@@ -86,22 +90,29 @@ class Injector:
     """Dead-zone and fault schedule in series; None switches that stage off.
 
     ``period`` is the hold interval of each command (the controller's sample period): the
-    fault law is applied to the whole of [t_k, t_k + period).
+    fault law is applied to the whole of [t_k, t_k + period). ``limit`` is the actuator's
+    range (N m): the command is brought inside it first and so is varpi (non-finite -> 0,
+    beyond -> clipped, as the plant's sanitize_torque), so what leaves is always finite and
+    in range (a command of -1.7e308 gave -inf through the dead-zone's slope).
     """
 
     def __init__(self, deadzone: DeadZone | None, schedule: FaultSchedule | None,
-                 period: float = 1e-3) -> None:
+                 period: float = 1e-3, limit: float = TORQUE_LIMIT) -> None:
         self.deadzone = deadzone
         self.schedule = schedule
         self.period_ns = period_to_ns(period, "injector period")
+        self.limit = positive("injector", "torque_limit", limit)
 
     def apply(self, t_ns: int, u: float) -> InjectorOutput:
-        """U = D(u) (or u), then varpi over [t_k, t_k + period) (or U). NaN passes through."""
+        """u into the range, U = D(u) (or u), then varpi over [t_k, t_k + period) (or U),
+        into the range."""
+        u = sanitize_torque(u, self.limit)[0]
         U = self.deadzone(u) if self.deadzone is not None else u
         if self.schedule is None:
-            return InjectorOutput(varpi=U, U=U, fault=NO_FAULT)
-        varpi, fault = self.schedule.apply(t_ns, t_ns + self.period_ns, U)
-        return InjectorOutput(varpi=varpi, U=U, fault=fault)
+            varpi, fault = U, NO_FAULT
+        else:
+            varpi, fault = self.schedule.apply(t_ns, t_ns + self.period_ns, U)
+        return InjectorOutput(varpi=sanitize_torque(varpi, self.limit)[0], U=U, fault=fault)
 
     def reset(self) -> None:
         """Clear the schedule's state (a stuck actuator's frozen value)."""
@@ -179,15 +190,17 @@ def make_schedule(faults: Mapping[str, Any]) -> FaultSchedule | None:
     return schedule if enabled else None
 
 
-def make_injector(config: Mapping[str, Any], period: float = 1e-3) -> Injector:
+def make_injector(config: Mapping[str, Any], period: float = 1e-3,
+                  limit: float = TORQUE_LIMIT) -> Injector:
     """An Injector from the schema above; missing keys take :data:`DEFAULTS` (the paper's).
 
     Unknown keys are refused by name; ``enabled: false`` switches a stage off (its other keys
-    are still checked). ``period``: the hold interval of each command (s).
+    are still checked). ``period``: the hold interval of each command (s); ``limit``: the
+    actuator's range (N m).
     """
     check_keys("injector", config, ("deadzone", "faults"))
     dz = _section("deadzone", config.get("deadzone", {}), DEFAULTS["deadzone"])
     dz_on = boolean("deadzone", "enabled", dz.pop("enabled"))
     deadzone = DeadZone(**dz)
     schedule = make_schedule(config.get("faults", {}))
-    return Injector(deadzone if dz_on else None, schedule, period)
+    return Injector(deadzone if dz_on else None, schedule, period, limit)

@@ -49,7 +49,9 @@ class InjectorNode(Node):
         try:
             self.injector = make_injector({k: p[k] for k in INJECTOR_DEFAULTS},
                                           positive("parameter", "sample_period",
-                                                   p["sample_period"]))
+                                                   p["sample_period"]),
+                                          positive("parameter", "torque_limit",
+                                                   p["torque_limit"]))
             timeout_ns = period_to_ns(positive("parameter", "command_timeout",
                                                p["command_timeout"]), "command_timeout")
         except (TypeError, ValueError) as e:

@@ -7,15 +7,18 @@ from __future__ import annotations
 from typing import Any
 
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
+from flexlink_faults.injector import TORQUE_LIMIT
 
 DEFAULTS: dict[str, Any] = {
     **INJECTOR_DEFAULTS,  # deadzone.*, faults.*
     "sample_period": 1e-3,
+    "torque_limit": TORQUE_LIMIT,
     "command_timeout": 0.5,
     "executor": "events",
 }
 
 DESCRIPTIONS: dict[str, str] = {
+    "torque_limit": "N m: the actuator's range; the command and torque_applied stay inside it",
     "deadzone.enabled": "apply the dead-zone (5); false with real hardware (it is physical)",
     "deadzone.d_r": "dead-zone right slope d_r",
     "deadzone.d_l": "dead-zone left slope d_l",

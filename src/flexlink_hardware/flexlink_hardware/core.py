@@ -105,8 +105,9 @@ class DriverCore:
 
     # -- commands -------------------------------------------------------------------------
     def receive(self, t_ns: int, value: float, now_ns: int) -> tuple[str, bool]:
-        """A torque_applied (stamp in run time); returns (status, watchdog recovered)."""
-        return self.hold.receive(t_ns, value, now_ns)
+        """A torque_applied (stamp in run time); returns (status, watchdog recovered).
+        A stamp after the current sample's, or negative, is refused (TorqueHold)."""
+        return self.hold.receive(t_ns, value, now_ns, self.t_ns())
 
     def answered(self) -> bool:
         """Has the torque answering the current sample arrived?"""

@@ -337,11 +337,14 @@ class DriverNode(LifecycleNode):
         now = time.monotonic_ns()
         with self._lock:
             status, recovered = self.core.receive(t_ns - self._base_ns, value, now)
-        if status != "stale":
+        if status not in ("stale", "future", "negative"):
             self.samples.latency((t_ns - self._base_ns) // self.cfg.period_ns, t_ns, now)
         if status in ("nonfinite", "clipped"):
             self._say(status, f"torque_applied {value!r} at t={t_ns} ns: "
                       f"{'replaced by 0' if status == 'nonfinite' else 'clipped'}")
+        elif status in ("future", "negative"):
+            self._say(status, f"torque_applied stamped t={t_ns} ns refused: {status} "
+                      "(the driver's sample clock is the reference)")
         if recovered:
             self.get_logger().info("watchdog: torque_applied is back; driving")
 

@@ -178,8 +178,8 @@ class PlantNode(Node):
             self._lockstep_answer(t_ns, value)
             return
         with self.lock:
-            status, recovered = self.hold.receive(t_ns, value, now)
-            if status != "stale":
+            status, recovered = self.hold.receive(t_ns, value, now, self.plant.t_ns)
+            if status not in ("stale", "future", "negative"):
                 self.log.latency(t_ns, now)
         if recovered:
             self.get_logger().info("torque_applied is back: watchdog released")

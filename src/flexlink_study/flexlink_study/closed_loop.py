@@ -77,7 +77,7 @@ def run(sc: Scenario, progress: Callable[[float], None] | None = None) -> RunDat
     plant = Plant(sc.plant)
     ctrl = make_controller(sc.controller, sc.gains, sample_period=sc.plant.period,
                            xi_d=sc.xi_d, u_max=sc.plant.torque_limit)
-    inj = make_injector(sc.injector, sc.plant.period)
+    inj = make_injector(sc.injector, sc.plant.period, sc.plant.torque_limit)
     rec = RunRecorder(sc.controller, sc.describe())
     n = sc.n_samples
     profile_every = max(1, round(sc.profile_period / sc.plant.period))
