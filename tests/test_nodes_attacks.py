@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from probe import Probe
 from ros_harness import allocate_domain
+from test_nodes_safety import start
 
 from flexlink_common import topics as tp
 from flexlink_control.base import Sample
 from flexlink_control.factory import make_controller
-from test_nodes_safety import start
 
 MS = 1_000_000
 
@@ -62,11 +62,10 @@ def test_controller_outliers_and_bad_stamps(tmp_path, controller):
                 elif kind == "stamp":
                     t_ns = what
                 pub.publish(restamp(tp.joint_states_msg(tp.SensorSample(0, *values, 0.0)), t_ns))
-                if kind != "stamp":
+                if kind != "stamp":  # a refused stamp gets no answer (counted at the end)
                     expect.append((t_ns, kind, values))
-                    assert probe.wait_until(lambda n=len(expect): len(commands) >= n, 10), k
-                else:  # refused: no answer; the next good sample shows the node is alive
-                    assert not probe.wait_until(lambda n=len(expect): len(commands) > n, 0.3)
+                    n = len(expect)
+                    assert probe.wait_until(lambda n=n: len(commands) >= n, 10), k
             # runtime sets out of range are refused (xi_d = 1e6 gave u = 1.55e38)
             for bad in (1e6, 1e300, -7.0):
                 r = _set_param(probe, "controller", "xi_d", bad)
