@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import boolean, check_keys, integer, non_negative, positive
 
@@ -50,6 +51,7 @@ class DriverConfig:
     gauge: Gauge = field(default_factory=Gauge)
     motor: MotorParams = field(default_factory=MotorParams)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    plausibility: PlausibilityBounds = field(default_factory=PlausibilityBounds)
     fake: FakeCardConfig = field(default_factory=FakeCardConfig)
 
     def __post_init__(self) -> None:
@@ -121,7 +123,7 @@ class DriverConfig:
         kw = dict(values)
         parts = {"channels": Channels, "amplifier": Amplifier, "encoder": Encoder,
                  "gauge": Gauge, "motor": MotorParams, "safety": SafetyConfig,
-                 "fake": FakeCardConfig}
+                 "plausibility": PlausibilityBounds, "fake": FakeCardConfig}
         for name, kind in parts.items():
             if name in kw and not isinstance(kw[name], kind):
                 kw[name] = kind.from_mapping(kw[name])

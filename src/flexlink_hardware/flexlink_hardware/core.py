@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from flexlink_common.plausibility import Plausibility, PlausibilityBounds
 from flexlink_common.torque_hold import TorqueHold
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.sensors import FilteredDifference, Measurement
@@ -33,7 +34,7 @@ from .motor import MotorParams
 from .safety import SafetyConfig, TripLatch, limit_violation
 from .wiring import Wiring
 
-MODES = ("drive", "waiting", "watchdog", "tripped")
+MODES = ("drive", "waiting", "watchdog", "tripped", "implausible")
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ class Actuation:
 @dataclass(frozen=True)
 class Event:
     """Something the node must log and publish: kind is one of trip, watchdog,
-    voltage_clipped."""
+    voltage_clipped, implausible."""
 
     kind: str
     detail: str
@@ -62,8 +63,10 @@ class DriverCore:
     """
 
     def __init__(self, wiring: Wiring, motor_params: MotorParams, safety: SafetyConfig,
-                 period_ns: int, velocity_cutoff_hz: float) -> None:
+                 period_ns: int, velocity_cutoff_hz: float,
+                 plausibility: PlausibilityBounds | None = None) -> None:
         self.wiring = wiring
+        self.plausibility = Plausibility(plausibility or PlausibilityBounds(), period_ns)
         self.motor = motor_params
         self.safety = safety
         self.period_ns = int(period_ns)
@@ -88,16 +91,25 @@ class DriverCore:
         self.applied = 0.0  # torque being applied (what the next sample reports)
         self.volts = 0.0
         self.voltage_clipped = 0
+        self.refused_why = ""  # why the current sample is implausible ("" if it is not)
+        self.plausibility.reset()
         self.last: Measurement | None = None
         # a trip carried over from the last run must hold again from this run's start
         self._outside_k: int | None = -1 if self.latch.tripped else None
 
     # -- measurement ----------------------------------------------------------------------
     def measure(self, counts: int, gauge_volts: float) -> Measurement:
+        """The sample's measurement, checked for plausibility: an implausible one (an encoder
+        glitch) sets ``refused_why`` and leaves the rate filters as they were."""
         w = self.wiring
         xi = w.encoder.angle(int(counts))
         c_l = w.gauge.deflection(float(gauge_volts), self.gauge_offset)
-        return Measurement(xi, self._xi_rate(xi), c_l, self._tip_rate(c_l))
+        m = Measurement(xi, self._xi_rate.peek(xi), c_l, self._tip_rate.peek(c_l))
+        self.refused_why = self.plausibility.check(self.t_ns(), m.xi, m.xi_dot, m.c_l)
+        if not self.refused_why:
+            self._xi_rate(xi)
+            self._tip_rate(c_l)
+        return m
 
     def t_ns(self, k: int | None = None) -> int:
         """Run time of sample k (default: the current one), k·period."""
@@ -119,6 +131,15 @@ class DriverCore:
         events: list[Event] = []
         self.last = m
         violation = limit_violation(self.safety, m.xi, m.c_l)
+        p = self.plausibility
+        if self.refused_why:
+            if p.consecutive >= self.safety.implausible_trip:
+                violation = ("implausible", f"{p.consecutive} implausible samples in a row "
+                             f"(last: {self.refused_why})")
+            elif p.refused == 1 or p.refused % 1000 == 0:
+                events.append(Event("implausible", f"implausible sample refused "
+                                    f"({self.refused_why}): 0 V for its period, not published "
+                                    f"({p.refused} so far)"))
         if violation is not None:
             self._outside_k = self.k
             if self.latch.trip(*violation):
@@ -131,6 +152,8 @@ class DriverCore:
                                 "commands return"))
         if self.latch.tripped:
             a = self._zero("tripped", m, tick.on_time)
+        elif self.refused_why:
+            a = self._zero("implausible", m, tick.on_time)
         elif self.hold.tripped:
             a = self._zero("watchdog", m, tick.on_time)
         elif self.hold.stamp_ns is None:
@@ -194,8 +217,9 @@ class DriverCore:
             "voltage_clipped": float(self.voltage_clipped),
             "watchdog_trips": float(c["trips"]),
             "trips": float(latch.count),
+            "implausible": float(self.plausibility.refused),
         }
-        for reason in ("deflection", "angle", "nonfinite"):
+        for reason in ("deflection", "angle", "nonfinite", "implausible"):
             values[f"trip_{reason}"] = float(latch.tripped and latch.reason == reason)
         return values
 

@@ -85,7 +85,7 @@ class DriverNode(LifecycleNode):
                             if cfg.is_fake else load_quanser())
         self.session: CardSession | None = None
         self.core = DriverCore(cfg.wiring, cfg.motor, cfg.safety, cfg.period_ns,
-                               cfg.velocity_cutoff_hz)
+                               cfg.velocity_cutoff_hz, cfg.plausibility)
         self.gauge_offset = 0.0
         self.exit_code = 0  # with ``done``: what node_main.run exits with
         self.done = Future()  # completed when the process should end
@@ -96,6 +96,9 @@ class DriverNode(LifecycleNode):
         self._session_lock = threading.RLock()  # serializes the card's shutdown paths
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._supervisor: threading.Thread | None = None
+        self._write_lock = threading.Lock()  # a write and the supervisor's 0 V never cross
+        self._read_since: int | None = None  # monotonic ns the loop's pending read began
         self._pending_start = False  # active, waiting for the graph before the task starts
         self._ended: str | None = None  # set by the loop thread: "finished" or a failure
         self._said = CountedLog(self.get_logger())
@@ -172,7 +175,8 @@ class DriverNode(LifecycleNode):
             if self.session is not None and self.session.is_open:
                 errors += self.session.safe_idle() + self.session.stop()
         self._report_errors("deactivate", errors)
-        self.get_logger().info(f"inactive: 0 V written, amplifier disabled, task stopped; "
+        report = self.session.output_report() if self.session is not None else "no card"
+        self.get_logger().info(f"inactive: {report}, amplifier disabled, task stopped; "
                                f"{self._summary()}")
         return TransitionCallbackReturn.SUCCESS
 
@@ -218,6 +222,12 @@ class DriverNode(LifecycleNode):
         self._base_ns = self.get_clock().now().nanoseconds if cfg.stamps == "ros" else 0
         try:
             session.create_task(cfg.samples_in_buffer)
+            no_watchdog = session.arm_watchdog(cfg.safety.card_watchdog)
+            if no_watchdog:
+                self.get_logger().warning(
+                    f"the card's watchdog is not available ({no_watchdog}): only the "
+                    f"driver's supervisor (safety.read_timeout = {cfg.safety.read_timeout} s) "
+                    "guards against a hung read")
             session.write(0.0)
             session.amplifier(True)
             with self._lock:
@@ -228,8 +238,12 @@ class DriverNode(LifecycleNode):
                 errors = session.safe_idle() + session.stop()
             return self._refuse("activate", error_text(e) + _also(errors), None)
         self._stop.clear()
+        self._read_since = None
         self._thread = threading.Thread(target=self._loop, name="hil-read-loop", daemon=True)
         self._thread.start()
+        self._supervisor = threading.Thread(target=self._watch_reads, name="hil-supervisor",
+                                            daemon=True)
+        self._supervisor.start()
         self.get_logger().info(
             f"running: amplifier enabled, task started at {cfg.frequency:g} Hz"
             + (f" for {cfg.duration} s" if cfg.duration else ""))
@@ -248,8 +262,10 @@ class DriverNode(LifecycleNode):
         self._tune_thread()
         try:
             while not self._stop.is_set():
+                self._read_since = time.monotonic_ns()
                 sample = session.read()
-                if sample is None:
+                self._read_since = None
+                if sample is None or self._stop.is_set():  # the supervisor may have ended it
                     break
                 read_ns = time.monotonic_ns()
                 due = phase.due(core.k, read_ns)
@@ -257,13 +273,14 @@ class DriverNode(LifecycleNode):
                 m = core.measure(*sample)
                 t_ns = self._base_ns + core.t_ns()
                 varpi = core.applied
-                self.pub_states.publish(topics.joint_states_msg(topics.SensorSample(
-                    t_ns, m.xi, m.xi_dot, m.c_l, m.c_l_dot, varpi)))
+                if not core.refused_why:  # an implausible sample is not published
+                    self.pub_states.publish(topics.joint_states_msg(topics.SensorSample(
+                        t_ns, m.xi, m.xi_dot, m.c_l, m.c_l_dot, varpi)))
                 publish_ns = time.monotonic_ns()
                 # wait for this sample's torque until command_wait after its due time (a
                 # read that returned late, the loop behind, does not wait at all)
                 executor.spin_once(timeout_sec=0)  # what came in during the read
-                while not core.answered():
+                while not core.answered() and not core.refused_why:
                     left = due + wait_ns - time.monotonic_ns()
                     if left <= 0:
                         break
@@ -271,7 +288,10 @@ class DriverNode(LifecycleNode):
                 with lock:
                     actuation, events = core.actuate(time.monotonic_ns(), m)
                     held = core.hold.stamp_ns
-                session.write(actuation.daq_volts)
+                with self._write_lock:
+                    if self._stop.is_set():
+                        break
+                    session.write(actuation.daq_volts)
                 self.samples.sample(t_ns, due, m, varpi, actuation, held, read_ns,
                                     publish_ns, time.monotonic_ns())
                 if events or core.k % self._status_every == 0:
@@ -290,7 +310,7 @@ class DriverNode(LifecycleNode):
             if ended is not None and ended != "finished":
                 with self._session_lock:
                     errors = session.close()  # 0 V, amplifier off, task deleted, closed
-                self.get_logger().error(f"{ended}\n0 V written and card closed"
+                self.get_logger().error(f"{ended}\n{session.output_report()}; card closed"
                                         f"{_also(errors)}")
                 self._publish_status({"hil_error": 1.0})
             else:
@@ -298,9 +318,37 @@ class DriverNode(LifecycleNode):
                     errors = session.safe_idle()  # 0 V at once; deactivate does the rest
                 self._report_errors("loop end", errors)
                 if ended == "finished":
-                    self.get_logger().info(f"run complete: {core.k} samples; 0 V written")
+                    self.get_logger().info(f"run complete: {core.k} samples; "
+                                           f"{session.output_report()}")
                     self._publish_status({})
-            self._ended = ended
+            if self._ended is None:  # the supervisor's verdict, if it ended the run, stays
+                self._ended = ended
+
+    def _watch_reads(self) -> None:
+        """The supervisor (its own thread): a read that has not returned within
+        safety.read_timeout gets 0 V written from here, the card closed (which ends the
+        read), and the run ended with a failure; it does not depend on the read returning."""
+        timeout_ns = round(self.cfg.safety.read_timeout * 1e9)
+        thread = self._thread
+        while thread is not None and thread.is_alive() and not self._stop.wait(
+                self.cfg.safety.read_timeout / 4):
+            since = self._read_since
+            if since is None or time.monotonic_ns() - since <= timeout_ns:
+                continue
+            with self._write_lock:
+                if self._stop.is_set():
+                    return
+                self._stop.set()  # the loop writes nothing more
+            with self._session_lock:
+                session = self.session
+                errors = session.close() if session is not None else []
+                report = session.output_report() if session is not None else "no card"
+            why = (f"HIL read did not return within safety.read_timeout = "
+                   f"{self.cfg.safety.read_timeout} s (sample {self.core.k})")
+            self.get_logger().error(f"{why}: supervisor: {report}; card closed{_also(errors)}")
+            self._publish_status({"hil_error": 1.0})
+            self._ended = why
+            return
 
     def _tune_thread(self) -> None:
         refused = tune_thread(self.cfg.realtime_priority)
@@ -395,6 +443,9 @@ class DriverNode(LifecycleNode):
         self._stop.set()
         thread.join(JOIN_TIMEOUT)
         self._thread = None
+        supervisor, self._supervisor = self._supervisor, None
+        if supervisor is not None and supervisor is not threading.current_thread():
+            supervisor.join(JOIN_TIMEOUT)
         if thread.is_alive():
             return [f"read loop did not end within {JOIN_TIMEOUT} s"]
         return []
@@ -405,7 +456,7 @@ class DriverNode(LifecycleNode):
             errors = session.close() if session is not None else []
         if session is not None:
             self._report_errors(why, errors)
-            self.get_logger().info(f"{why}: 0 V written, card closed")
+            self.get_logger().info(f"{why}: {session.output_report()}, card closed")
 
     def _refuse(self, transition: str, why: str, session: CardSession | None
                 ) -> TransitionCallbackReturn:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from flexlink_common.plausibility import DESCRIPTIONS as PLAUSIBILITY_TEXT
 from flexlink_hardware.config import FAKE, defaults
 
 DEFAULTS: dict[str, Any] = defaults()
@@ -58,6 +59,12 @@ DESCRIPTIONS: dict[str, str] = {
     "safety.deflection_limit": "m of |c_l| -> trip (latched until reset_trip)",
     "safety.angle_limit": "rad of |xi| from the zero at configure -> trip",
     "safety.reset_hold": "s inside the limits before reset_trip is accepted",
+    "safety.implausible_trip": "implausible samples in a row (each refused, 0 V) -> trip",
+    "safety.read_timeout": "s a HIL read may block before the supervisor writes 0 V and ends "
+                           "the run (exit 1)",
+    "safety.card_watchdog": "s: the HIL card's own watchdog, armed at activate and reloaded at "
+                            "every write; on expiry the card itself sets 0 V",
+    **PLAUSIBILITY_TEXT,
     "fake.initial_state": "fake card: the simulated link starts at rest | paper",
     "fake.xi0": "fake card: rad, initial hub angle",
     "fake.n_elements": "fake card: finite-difference intervals of the simulated link",
@@ -71,6 +78,14 @@ DESCRIPTIONS: dict[str, str] = {
     "fake.fail_read_after": "fake card: s of task time, then inject an HIL error on read; < 0: "
                             "never",
     "fake.fail_open": "fake card: make open fail",
+    "fake.hang_read_after": "fake card: s of task time, then task_read blocks until the task "
+                            "stops or the card closes (a hung read); < 0: never",
+    "fake.fail_write_after": "fake card: s of task time, then every write_analog fails; < 0: "
+                             "never",
+    "fake.glitch_at": "fake card: s of task time of one sample whose encoder reads "
+                      "glitch_counts too many; < 0: never",
+    "fake.glitch_counts": "fake card: size of that encoder glitch (counts)",
+    "fake.watchdog": "fake card: it has the HIL watchdog (false: a card without one)",
     **{f"fake.link.{k}": f"fake card: the simulated link's {k} (flexlink_sim LinkParams)"
        for k in DEFAULTS["fake"]["link"]},
 }

@@ -24,8 +24,20 @@ puts it); it advances one period per sample read.
 For tests: every call that changes the card (open, write_analog, write_digital,
 set_encoder_counts, task_start/stop/delete, close) is appended as one JSON line to
 ``log_path``, so a test in another process can check, e.g., that the last voltage written
-was 0 V and was followed by close. ``fail_read_after`` ≥ 0 makes the first task_read at or
-after that task time raise FakeHILError; ``fail_open`` makes open raise.
+was 0 V and was followed by close. Fault hooks (task time in s; < 0: never):
+``fail_read_after`` makes the first task_read at or after that time raise FakeHILError;
+``hang_read_after`` makes it block until the task is stopped or the card closed (a hung
+read); ``fail_write_after`` makes every write_analog from then on raise (nothing written);
+``glitch_at`` adds ``glitch_counts`` to the encoder for that one sample; ``fail_open``
+makes open raise.
+
+The watchdog is the HIL API's (``watchdog_set_analog_expiration_state(channels,
+num_channels, voltages)``, ``watchdog_start(timeout)``, ``watchdog_reload()`` → False if it
+had expired, ``watchdog_is_expired()``, ``watchdog_stop()``, ``watchdog_clear()``): once
+started, if it is not reloaded within the timeout, a thread of the card's own sets the
+analog outputs to their expiration states (logged as "watchdog_expired" with the volts) and
+every write_analog fails until watchdog_clear. With ``watchdog: false`` the card has none
+(the calls raise, as on a board without one).
 """
 
 from __future__ import annotations
@@ -58,6 +70,9 @@ ERR_BUFFER_OVERFLOW = -1003
 ERR_INJECTED_READ = -1004
 ERR_INJECTED_OPEN = -1005
 ERR_BAD_ARGUMENT = -1006
+ERR_INJECTED_WRITE = -1007
+ERR_WATCHDOG_EXPIRED = -1008
+ERR_NOT_SUPPORTED = -1009
 
 
 class FakeHILError(Exception):
@@ -89,6 +104,11 @@ class FakeCardConfig:
     log_path: str = ""  # JSON-lines log of every call that changes the card ("" none)
     fail_read_after: float = -1.0  # s of task time; < 0: never
     fail_open: bool = False
+    hang_read_after: float = -1.0  # s of task time, then task_read blocks; < 0: never
+    fail_write_after: float = -1.0  # s of task time, then write_analog fails; < 0: never
+    glitch_at: float = -1.0  # s of task time of one glitched encoder sample; < 0: never
+    glitch_counts: int = 400
+    watchdog: bool = True  # the card has the HIL watchdog
 
     def __post_init__(self) -> None:
         where = "fake"
@@ -109,6 +129,12 @@ class FakeCardConfig:
         object.__setattr__(self, "fail_read_after",
                            real(where, "fail_read_after", self.fail_read_after))
         object.__setattr__(self, "fail_open", boolean(where, "fail_open", self.fail_open))
+        for name in ("hang_read_after", "fail_write_after", "glitch_at"):
+            object.__setattr__(self, name, real(where, name, getattr(self, name)))
+        if isinstance(self.glitch_counts, bool) or not isinstance(self.glitch_counts, int):
+            raise ValueError(f"fake: glitch_counts must be an integer, got "
+                             f"glitch_counts={self.glitch_counts!r}")
+        object.__setattr__(self, "watchdog", boolean(where, "watchdog", self.watchdog))
         if abs(self.gauge_offset) >= self.adc_range:
             raise ValueError(f"fake: gauge_offset must be inside ±adc_range, got "
                              f"gauge_offset={self.gauge_offset!r}")
@@ -177,6 +203,13 @@ class FakeHIL:
         self._tasks: list[_Task] = []
         self._samples_read = 0  # by any task since open (logged with every call)
         self.plant: Plant | None = None
+        self._task_time = 0.0  # s: task time of the latest sample read
+        self._wd_states: dict[int, float] = {}
+        self._wd_timeout = 0.0
+        self._wd_reloaded = 0.0
+        self._wd_expired = False
+        self._wd_stop = threading.Event()
+        self._wd_thread: threading.Thread | None = None
 
     # -- card ----------------------------------------------------------------------------
     def open(self, card_type: str, card_identifier: str = "0") -> None:
@@ -206,6 +239,7 @@ class FakeHIL:
     def close(self) -> None:
         if not self._open:
             return
+        self._watchdog_halt()
         for task in self._tasks:
             task.running = False
             task.stopped.set()
@@ -225,6 +259,15 @@ class FakeHIL:
         self._check_open()
         chans = _ints("write_analog", channels, num_channels)
         values = [float(v) for v in buffer[:num_channels]]
+        c = self.config
+        if c.fail_write_after >= 0 and self._task_time >= c.fail_write_after:
+            self._record("write_analog_error", error_code=ERR_INJECTED_WRITE, volts=values)
+            raise FakeHILError(ERR_INJECTED_WRITE, f"fake card: injected write error at task "
+                               f"time {self._task_time:.3f} s (fake.fail_write_after)")
+        if self._wd_expired:
+            self._record("write_analog_error", error_code=ERR_WATCHDOG_EXPIRED, volts=values)
+            raise FakeHILError(ERR_WATCHDOG_EXPIRED, "fake card: the watchdog has expired; "
+                               "outputs are in their expiration states until watchdog_clear")
         with self._lock:
             for ch, v in zip(chans, values, strict=True):
                 self._analog_out[ch] = v
@@ -335,6 +378,10 @@ class FakeHIL:
                                    f"task buffer overflow: the reader is {-delay:.3f} s behind "
                                    f"({task.samples_in_buffer} samples in buffer)")
             c = self.config
+            if c.hang_read_after >= 0 and task.k * task.h >= c.hang_read_after:
+                self._record("task_read_hang", at=task.k * task.h)
+                task.stopped.wait()  # until task_stop, task_delete or close
+                break
             if c.fail_read_after >= 0 and task.k * task.h >= c.fail_read_after:
                 self._record("task_read_error", error_code=ERR_INJECTED_READ)
                 raise FakeHILError(ERR_INJECTED_READ,
@@ -346,9 +393,12 @@ class FakeHIL:
                 for j, ch in enumerate(task.analog):
                     if analog_buffer is not None:
                         analog_buffer[i * na + j] = self._analog_in(ch)
+                glitch = (c.glitch_counts if c.glitch_at >= 0
+                          and task.k == round(c.glitch_at / task.h) else 0)
                 for j, ch in enumerate(task.encoder):
                     if encoder_buffer is not None:
-                        encoder_buffer[i * ne + j] = self._encoder(ch)
+                        encoder_buffer[i * ne + j] = self._encoder(ch) + glitch
+                self._task_time = task.k * task.h
             task.k += 1
             self._samples_read += 1
             read += 1
@@ -367,6 +417,76 @@ class FakeHIL:
         task.deleted = True
         self._tasks.remove(task)
         self._record("task_delete")
+
+    # -- watchdog ------------------------------------------------------------------------
+    def watchdog_set_analog_expiration_state(self, channels: Sequence[int], num_channels: int,
+                                             buffer: Sequence[float]) -> None:
+        self._check_watchdog()
+        chans = _ints("watchdog_set_analog_expiration_state", channels, num_channels)
+        with self._lock:
+            for ch, v in zip(chans, buffer[:num_channels], strict=True):
+                self._wd_states[ch] = float(v)
+        self._record("watchdog_set_analog_expiration_state", channels=chans,
+                     volts=[float(v) for v in buffer[:num_channels]])
+
+    def watchdog_start(self, timeout: float) -> None:
+        self._check_watchdog()
+        if not timeout > 0:
+            raise FakeHILError(ERR_BAD_ARGUMENT, f"watchdog timeout must be > 0, got {timeout}")
+        self._watchdog_halt()
+        self._wd_timeout = float(timeout)
+        self._wd_reloaded = time.monotonic()
+        self._wd_stop.clear()
+        self._wd_thread = threading.Thread(target=self._watchdog_run, name="fake-hil-watchdog",
+                                           daemon=True)
+        self._wd_thread.start()
+        self._record("watchdog_start", timeout=self._wd_timeout)
+
+    def watchdog_reload(self) -> bool:
+        self._check_watchdog()
+        with self._lock:
+            if self._wd_expired:
+                return False
+            self._wd_reloaded = time.monotonic()
+        return True
+
+    def watchdog_is_expired(self) -> bool:
+        self._check_watchdog()
+        return self._wd_expired
+
+    def watchdog_stop(self) -> None:
+        self._check_watchdog()
+        self._watchdog_halt()
+        self._record("watchdog_stop")
+
+    def watchdog_clear(self) -> None:
+        self._check_watchdog()
+        self._wd_expired = False
+        self._record("watchdog_clear")
+
+    def _check_watchdog(self) -> None:
+        self._check_open()
+        if not self.config.watchdog:
+            raise FakeHILError(ERR_NOT_SUPPORTED, "fake card: this board has no watchdog "
+                               "(fake.watchdog: false)")
+
+    def _watchdog_halt(self) -> None:
+        self._wd_stop.set()
+        thread, self._wd_thread = self._wd_thread, None
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=1.0)
+
+    def _watchdog_run(self) -> None:
+        while not self._wd_stop.wait(self._wd_timeout / 10):
+            with self._lock:
+                if time.monotonic() - self._wd_reloaded <= self._wd_timeout:
+                    continue
+                self._wd_expired = True
+                for ch, v in self._wd_states.items():
+                    self._analog_out[ch] = v
+                states = dict(self._wd_states)
+            self._record("watchdog_expired", channels=list(states), volts=list(states.values()))
+            return
 
     # -- the rig -------------------------------------------------------------------------
     def motor_volts(self) -> float:
@@ -435,6 +555,16 @@ def read_log(path: str) -> list[dict[str, Any]]:
             except json.JSONDecodeError:
                 continue
     return out
+
+
+def motor_output(log: Sequence[Mapping[str, Any]], channel: int = 0) -> float | None:
+    """What the card's analog output ``channel`` holds at the end of the log: the last value
+    a write_analog or the watchdog's expiry set on it (None: never set)."""
+    value = None
+    for e in log:
+        if e["call"] in ("write_analog", "watchdog_expired") and channel in e["channels"]:
+            value = e["volts"][e["channels"].index(channel)]
+    return value
 
 
 def last_writes(log: Sequence[Mapping[str, Any]]) -> list[float]:

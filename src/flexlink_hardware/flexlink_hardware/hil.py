@@ -9,17 +9,25 @@ encoder_channels, num_encoder_channels, digital_channels, num_digital_channels,
 other_channels, num_other_channels)``, ``task_start(task, clock, frequency, num_samples)``,
 ``task_read(task, num_samples, analog_buffer, encoder_buffer, digital_buffer,
 other_buffer)`` (blocks until the hardware clock has taken the samples; returns how many),
-``task_stop``, ``task_delete``, ``close``; failures raise ``HILError`` (``error_code``,
+``task_stop``, ``task_delete``, ``close``; the card's watchdog:
+``watchdog_set_analog_expiration_state(channels, num_channels, buffer)`` (the safe output
+values), ``watchdog_start(timeout)``, ``watchdog_reload()`` (False if it had already
+expired: the card then holds the expiration states and refuses writes until
+``watchdog_clear()``), ``watchdog_stop()``; failures raise ``HILError`` (``error_code``,
 ``get_error_message()``). Channels are uint32 arrays ('I'), voltages doubles ('d'),
 counts int32 ('i'), digital states t_boolean ('b').
 
-:class:`CardSession` is the order the driver uses them in, with 0 V written on every way out.
+:class:`CardSession` is the order the driver uses them in, with 0 V written on every way out,
+and it keeps what it knows of the output (:meth:`CardSession.output_report`): the last
+voltage the card accepted, and whether the card's watchdog is armed, so a log never says
+"0 V written" when the write failed.
 """
 
 from __future__ import annotations
 
 import array
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -43,6 +51,10 @@ Quanser SDK, not from PyPI:
     with --system-site-packages. Check that README's list of supported devices for your DAQ.
   Then check: python -c "from quanser.hardware import HIL; print(HIL.get_version())"
 Without the rig, set card_type: fake (the simulated link behind a fake card)."""
+
+
+class WatchdogExpired(RuntimeError):
+    """The card's watchdog expired before a reload: it has set the outputs to 0 V."""
 
 
 class HardwareUnavailable(ConfigError):
@@ -106,6 +118,11 @@ class CardSession:
         self.card: Any = None
         self.task: Any = None
         self.running = False
+        self.written: float | None = None  # the last voltage the card accepted
+        self.write_error = ""  # why the last write failed ("" if it did not)
+        self.watchdog = False  # the card's watchdog is armed
+        self.watchdog_timeout = 0.0
+        self.watchdog_expired = False
 
     # -- configure ---------------------------------------------------------------------
     def open(self) -> None:
@@ -153,12 +170,74 @@ class CardSession:
         return self._counts[0], self._volts_in[0]
 
     def write(self, daq_volts: float) -> None:
+        """Write the motor channel, then reload the card's watchdog (if armed); a failed write
+        raises (and is remembered), an expired watchdog raises WatchdogExpired."""
         self._volts_out[0] = daq_volts
-        self.card.write_analog(self._ao, 1, self._volts_out)
+        try:
+            self.card.write_analog(self._ao, 1, self._volts_out)
+        except Exception as e:
+            self.write_error = error_text(e)
+            raise
+        self.written, self.write_error = daq_volts, ""
+        if self.watchdog and not self.card.watchdog_reload():
+            self.watchdog_expired = True
+            raise WatchdogExpired("the card's watchdog expired before this write: the card "
+                                  "set its outputs to 0 V")
+
+    def arm_watchdog(self, timeout: float) -> str:
+        """The card's own watchdog: 0 V on the motor channel if no write reloads it within
+        ``timeout`` s. Returns '' when armed, else why not (a board without one)."""
+        try:
+            self.card.watchdog_set_analog_expiration_state(self._ao, 1, array.array("d", [0.0]))
+            self.card.watchdog_start(timeout)
+            self.watchdog_timeout = float(timeout)
+        except Exception as e:  # AttributeError (an API without it) or HILError (a board)
+            self.watchdog = False
+            return error_text(e)
+        self.watchdog, self.watchdog_expired = True, False
+        return ""
+
+    def disarm_watchdog(self) -> list[str]:
+        """Stop the card's watchdog and clear an expiry (so 0 V can be written again)."""
+        if not self.watchdog or self.card is None:
+            return []
+        self.watchdog = False
+        errors = self._attempt("watchdog_stop", self.card.watchdog_stop)
+        if self.watchdog_expired:
+            errors += self._attempt("watchdog_clear", self.card.watchdog_clear)
+        return errors
+
+    @property
+    def zero_written(self) -> bool:
+        """The card took 0 V at the last write."""
+        return self.written == 0.0 and not self.write_error
+
+    def _await_watchdog(self) -> None:
+        end = time.monotonic() + 2 * self.watchdog_timeout
+        while time.monotonic() < end:
+            try:
+                if self.card.watchdog_is_expired():
+                    self.watchdog_expired = True
+                    return
+            except Exception:  # the card is failing: nothing more to learn from it
+                return
+            time.sleep(self.watchdog_timeout / 10)
+
+    def output_report(self) -> str:
+        """What is known of the motor output now, for the log: honest when writes failed."""
+        if self.zero_written:
+            return "0 V written"
+        last = "no voltage" if self.written is None else f"{self.written:+.3f} V"
+        dog = (" (the card's watchdog expired: it set 0 V itself)" if self.watchdog_expired
+               else " (the card's watchdog, armed, sets 0 V on expiry)" if self.watchdog
+               else "; THE MOTOR MAY STILL BE DRIVEN: switch the amplifier off")
+        return (f"0 V NOT written ({self.write_error or 'no write since'}); the last voltage "
+                f"the card accepted was {last}{dog}")
 
     def stop(self) -> list[str]:
-        """Stop and delete the task; returns the errors met (each step is attempted)."""
-        errors: list[str] = []
+        """Stop and delete the task and the card's watchdog; returns the errors met (each step
+        is attempted)."""
+        errors: list[str] = self.disarm_watchdog()
         if self.task is not None and self.card is not None:
             if self.running:
                 errors += self._attempt("task_stop", self.card.task_stop, self.task)
@@ -168,19 +247,27 @@ class CardSession:
         return errors
 
     def safe_idle(self) -> list[str]:
-        """0 V and amplifier off (the card stays open)."""
+        """0 V and amplifier off (the card stays open); an expired watchdog is cleared first
+        (its outputs are already at 0 V) so that the 0 V write is taken."""
         if self.card is None:
             return []
-        errors = self._attempt("write_analog(0 V)", self.write, 0.0)
+        errors = []
+        if self.watchdog_expired:
+            errors += self.disarm_watchdog()
+        errors += self._attempt("write_analog(0 V)", self.write, 0.0)
         errors += self._attempt("amplifier off", self.amplifier, False)
         return errors
 
     def close(self) -> list[str]:
         """0 V, amplifier off, task stopped and deleted, 0 V again, card closed; every step
-        attempted whatever failed before. Returns the errors met."""
+        attempted whatever failed before. When 0 V could not be written and the card's
+        watchdog is armed, it is left to expire first (it sets 0 V itself), within twice its
+        timeout. Returns the errors met."""
         if self.card is None:
             return []
         errors = self.safe_idle()
+        if not self.zero_written and self.watchdog:
+            self._await_watchdog()
         errors += self.stop()
         errors += self._attempt("write_analog(0 V)", self.write, 0.0)
         errors += self._attempt("close", self.card.close)

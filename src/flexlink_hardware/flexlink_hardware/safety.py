@@ -6,10 +6,17 @@
   rate) is clipped at ±voltage_limit;
 * watchdog: no fresh torque_applied for ``watchdog_timeout`` → 0 V until commands return
   (flexlink_common.torque_hold.TorqueHold, the simulated plant's rule, in :mod:`core`);
-* trip: |c_l| beyond ``deflection_limit``, |ξ| beyond ``angle_limit`` or a non-finite
-  measurement → 0 V, latched until :meth:`TripLatch.reset` (service ``reset_trip``), which is
-  refused unless every measurement of the last ``reset_hold`` seconds was inside the limits
-  (a link still swinging through zero is not "clear").
+* plausibility (flexlink_common.plausibility, the plant's and the controller's rule): an
+  implausible sample (an encoder glitch) is refused: not published, 0 V for its period, the
+  rate filters untouched; ``implausible_trip`` in a row trip;
+* the read: a HIL read that does not return within ``read_timeout`` is ended by a supervisor
+  thread (0 V written from it, the card closed); the card's own watchdog (``card_watchdog``,
+  armed at activate, reloaded at every write) sets 0 V if the host stops writing at all;
+* trip: |c_l| beyond ``deflection_limit``, |ξ| beyond ``angle_limit``, a non-finite
+  measurement or too many implausible ones → 0 V, latched until :meth:`TripLatch.reset`
+  (service ``reset_trip``), which is refused unless every measurement of the last
+  ``reset_hold`` seconds was inside the limits (a link still swinging through zero is not
+  "clear").
 """
 
 from __future__ import annotations
@@ -19,9 +26,9 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from flexlink_common.validation import check_keys, positive
+from flexlink_common.validation import check_keys, integer, positive
 
-TRIP_REASONS = ("deflection", "angle", "nonfinite")
+TRIP_REASONS = ("deflection", "angle", "nonfinite", "implausible")
 
 
 @dataclass(frozen=True)
@@ -32,10 +39,18 @@ class SafetyConfig:
     deflection_limit: float = 0.06  # m of tip deflection |c_l| → trip
     angle_limit: float = 1.6  # rad of hub angle |ξ| (from the zero at configure) → trip
     reset_hold: float = 0.5  # s inside the limits before reset_trip is accepted
+    implausible_trip: int = 5  # consecutive implausible samples (each refused, 0 V) -> trip
+    read_timeout: float = 0.05  # s a HIL read may block before the supervisor writes 0 V
+    card_watchdog: float = 0.2  # s: the card's own watchdog (0 V on expiry), reloaded per write
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            object.__setattr__(self, f.name, positive("safety", f.name, getattr(self, f.name)))
+            if f.name != "implausible_trip":
+                object.__setattr__(self, f.name,
+                                   positive("safety", f.name, getattr(self, f.name)))
+        object.__setattr__(self, "implausible_trip",
+                           integer("safety", "implausible_trip", self.implausible_trip,
+                                   minimum=1))
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> SafetyConfig:

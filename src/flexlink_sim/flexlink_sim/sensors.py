@@ -103,10 +103,15 @@ class FilteredDifference:
         self._last: float | None = None
         self._rate = 0.0
 
+    def peek(self, y: float) -> float:
+        """The rate a next sample y would give, without taking it."""
+        if self._last is None:
+            return self._rate
+        raw = (y - self._last) / self.h
+        return self._rate + self.alpha * (raw - self._rate)
+
     def __call__(self, y: float) -> float:
-        if self._last is not None:
-            raw = (y - self._last) / self.h
-            self._rate += self.alpha * (raw - self._rate)
+        self._rate = self.peek(y)
         self._last = y
         return self._rate
 
