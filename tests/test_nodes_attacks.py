@@ -66,6 +66,9 @@ def test_controller_outliers_and_bad_stamps(tmp_path, controller):
                     expect.append((t_ns, kind, values))
                     n = len(expect)
                     assert probe.wait_until(lambda n=n: len(commands) >= n, 10), k
+                else:  # the input keeps only the newest sample: wait until this one was seen
+                    said = "refused: negative" if t_ns < 0 else "refused: future"
+                    assert ctrl.wait_for_output(said, 10), ctrl.output()
             # runtime sets out of range are refused (xi_d = 1e6 gave u = 1.55e38)
             for bad in (1e6, 1e300, -7.0):
                 r = _set_param(probe, "controller", "xi_d", bad)
@@ -101,7 +104,9 @@ def test_injector_huge_command_and_negative_stamp(tmp_path):
                     (4 * MS, 0.2)]
             for t_ns, u in sent:
                 pub.publish(restamp(tp.torque_msg(0, u), t_ns))
-                if t_ns >= 0:
+                if t_ns < 0:
+                    assert inj.wait_for_output("refused: negative", 10), inj.output()
+                else:
                     assert probe.wait_until(
                         lambda t=t_ns: any(tp.torque_value(m)[0] == t for _, m in applied), 10)
         finally:

@@ -20,6 +20,7 @@ DEFAULTS: dict[str, Any] = {
     "u_max": ControllerBase.U_MAX,
     "max_sample_gap": MAX_GAP_PERIODS * 1e-3,
     "executor": "events",
+    "cdr": True,
     "plausibility": dict(PLAUSIBILITY),
     **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
 }
@@ -63,6 +64,8 @@ DESCRIPTIONS: dict[str, str] = {
                       "to this gap, and hold across a longer one (a missing or late sample)",
     **PLAUSIBILITY_TEXT,
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
+    "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
+           "(flexlink_common.cdr) | false: JointState objects",
     **{f"{name}.{key}": f"{name}: {_GAIN_TEXT[key]}"
        for name, cls in GAINS.items() for key in to_dict(cls())},
 }
