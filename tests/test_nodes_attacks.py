@@ -139,7 +139,7 @@ def test_one_far_future_torque_applied_does_not_latch_the_plants_watchdog(tmp_pa
         probe.on(tp.JOINT_STATES, answer)
         plant = start("plant", domain, tmp_path, mode="realtime", duration=(n - 1) * 1e-3,
                       samples_file=str(samples), min_subscribers=1,
-                      **{"plant.initial_state": "rest"})
+                      **{"plant.initial_state": "rest", "trips.enabled": False})
         try:
             plant.proc.wait(timeout=120)
         finally:
@@ -153,3 +153,69 @@ def test_one_far_future_torque_applied_does_not_latch_the_plants_watchdog(tmp_pa
     # but for watchdog periods the loaded machine may cause (counted, not timed)
     assert np.count_nonzero(after == 0.3) > 0.5 * len(after), np.count_nonzero(after == 0.3)
     assert "future" in out
+
+
+def _plant_against(tmp_path, domain, probe, torque, n=3000, writers=1, **params):
+    """A lockstep plant whose torque_applied the probe plays (``writers`` publishers, each
+    answering every sample with ``torque``); returns the plant process, status messages."""
+    pubs = [probe.publisher(tp.TORQUE_APPLIED) for _ in range(writers)]
+    status = probe.record(tp.PLANT_STATUS)
+
+    def answer(msg):
+        t_ns = tp.ns_from_stamp(msg.header.stamp)
+        for pub in pubs:
+            pub.publish(tp.torque_msg(t_ns, torque))
+
+    probe.on(tp.JOINT_STATES, answer)
+    plant = start("plant", domain, tmp_path, duration=(n - 1) * 1e-3, min_subscribers=1,
+                  **{"plant.initial_state": "rest", **params})
+    try:
+        plant.proc.wait(timeout=120)
+    finally:
+        plant.kill()
+    probe.wait_until(lambda: len(status) > 0, 5)
+    return plant, status
+
+
+def test_a_diverging_run_trips_the_plant_and_ends_with_exit_3(tmp_path):
+    """Under overload real-time DIFTC ran away (xi 28 rad, 202 rad) with nothing to stop it:
+    the simulated plant now trips as the driver does, ends the run, and says so on
+    plant_status (recorded)."""
+    with allocate_domain() as domain, Probe(domain) as probe:
+        plant, status = _plant_against(tmp_path, domain, probe, 0.3, mode="lockstep")
+    out = plant.log_path.read_text()
+    assert plant.proc.returncode == 3, out
+    assert "TRIPPED (angle)" in out and "run ended early" in out
+    last = tp.named_values(status[-1][1])[1]
+    assert last["tripped"] == 1.0 and last["trip_angle"] == 1.0 and last["exit_code"] == 3.0
+
+
+def test_held_torque_at_the_limit_trips_and_a_trip_can_hold_instead_of_ending(tmp_path):
+    """trips.end_run false: zero torque from the trip on, the run goes on to its end."""
+    samples = tmp_path / "samples.npz"
+    with allocate_domain() as domain, Probe(domain) as probe:
+        plant, status = _plant_against(
+            tmp_path, domain, probe, 50.0, n=1500, mode="lockstep", samples_file=str(samples),
+            **{"trips.end_run": False, "trips.angle_limit": 1e3,
+               "trips.deflection_limit": 1e3, "plausibility.xi_max": 1e4,
+               "plausibility.xi_dot_max": 1e4, "plausibility.c_l_max": 1e4,
+               "plausibility.d_xi_max": 1e3, "plausibility.d_xi_dot_max": 1e3,
+               "plausibility.d_c_l_max": 1e3})
+    out = plant.log_path.read_text()
+    assert plant.proc.returncode == 0, out
+    assert "TRIPPED (torque)" in out and "zero torque until reset_trip" in out
+    varpi = np.load(samples)["varpi"]
+    k = int(np.argmax(varpi == 0.0))
+    assert 499 <= k <= 501 and np.all(varpi[k:] == 0.0)  # 0.5 s at the limit, then nothing
+    assert np.all(varpi[:k] == 10.0)  # clipped to the actuator's limit before
+
+
+def test_a_second_torque_applied_writer_stops_the_plant_with_exit_4(tmp_path):
+    """A second controller made the plant sit at +-10 N m and run_graph exited 0."""
+    with allocate_domain() as domain, Probe(domain) as probe:
+        plant, status = _plant_against(tmp_path, domain, probe, 0.01, writers=2,
+                                       mode="lockstep", **{"trips.enabled": False})
+    out = plant.log_path.read_text()
+    assert plant.proc.returncode == 4, out
+    assert out.count(f"publishers on {tp.TORQUE_APPLIED}") == 1  # said once
+    assert tp.named_values(status[-1][1])[1]["exit_code"] == 4.0

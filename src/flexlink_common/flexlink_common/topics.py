@@ -43,6 +43,7 @@ CONTROLLER_STATE = "controller_state"
 FAULT_STATE = "fault_state"
 DEFLECTION_PROFILE = "deflection_profile"
 LINK_SHAPE = "link_shape"
+PLANT_STATUS = "plant_status"  # the simulated plant's trips, stalls and writers (named values)
 CLOCK = "/clock"
 
 HUB_FRAME = "hub"

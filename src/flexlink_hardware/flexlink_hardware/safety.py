@@ -21,14 +21,15 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from flexlink_common.trips import TRIP_REASONS, TripLatch, limit_violation
 from flexlink_common.validation import check_keys, integer, positive
 
-TRIP_REASONS = ("deflection", "angle", "nonfinite", "implausible")
+__all__ = ["TRIP_REASONS", "SafetyConfig", "TripLatch", "limit_violation"]
+
 
 
 @dataclass(frozen=True)
@@ -59,39 +60,3 @@ class SafetyConfig:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
-
-
-def limit_violation(cfg: SafetyConfig, xi: float, c_l: float) -> tuple[str, str] | None:
-    """(reason, detail) if a measurement is outside the safe set, else None."""
-    if not (math.isfinite(xi) and math.isfinite(c_l)):
-        return "nonfinite", f"non-finite measurement xi={xi!r}, c_l={c_l!r}"
-    if abs(c_l) > cfg.deflection_limit:
-        return "deflection", (f"tip deflection |c_l| = {abs(c_l):.4f} m exceeds "
-                              f"deflection_limit = {cfg.deflection_limit} m")
-    if abs(xi) > cfg.angle_limit:
-        return "angle", (f"hub angle |xi| = {abs(xi):.4f} rad exceeds "
-                         f"angle_limit = {cfg.angle_limit} rad")
-    return None
-
-
-class TripLatch:
-    """A latched trip: once tripped, stays so until reset."""
-
-    def __init__(self) -> None:
-        self.tripped = False
-        self.reason: str | None = None
-        self.detail = ""
-        self.count = 0
-
-    def trip(self, reason: str, detail: str) -> bool:
-        """Trip; returns True if this call tripped it (False if already tripped)."""
-        if reason not in TRIP_REASONS:
-            raise ValueError(f"unknown trip reason {reason!r}; known: {TRIP_REASONS}")
-        if self.tripped:
-            return False
-        self.tripped, self.reason, self.detail = True, reason, detail
-        self.count += 1
-        return True
-
-    def reset(self) -> None:
-        self.tripped, self.reason, self.detail = False, None, ""

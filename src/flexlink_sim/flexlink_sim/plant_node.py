@@ -36,19 +36,25 @@ from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
 from flexlink_common import topics as tp
 from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
+from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CLOCK_QOS, CONTROL_QOS, DISPLAY_QOS, LOOP_INPUT_QOS
 from flexlink_common.rt import tune_thread
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.torque_hold import TorqueHold
-from flexlink_common.validation import positive
+from flexlink_common.validation import boolean, integer, positive
+from flexlink_sim.guard import TRIP_EXIT_CODE, PlantGuard, TripConfig
 from flexlink_sim.plant import Plant, PlantConfig, sanitize_torque
 from flexlink_sim.plant_params import DEFAULTS, DESCRIPTIONS, MODES
+
+WRITERS_EXIT_CODE = 4
+WRITER_EVIDENCE = 3  # duplicate or out-of-order torques that show a second writer writes
 
 
 def _positive(p: dict, name: str) -> float:
@@ -101,6 +107,19 @@ class PlantNode(Node):
             raise ConfigError(f"parameter busy_wait must be in [0, period) s, got {bw!r}")
         self.busy_ns = round(bw * 1e9)
         self.samples_file = str(p["samples_file"])
+        try:
+            self.guard = PlantGuard(TripConfig.from_mapping(p["trips"]),
+                                    self.plant.config.torque_limit,
+                                    PlausibilityBounds.from_mapping(p["plausibility"]),
+                                    self.period_ns)
+            self.stall_periods = integer("parameter", "stall_periods", p["stall_periods"],
+                                         minimum=2)
+            self.one_writer = boolean("parameter", "one_writer", p["one_writer"])
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+        self.stalls = 0
+        self._ending: str | None = None  # why the run ends early (trip, second writer)
+        self._writers_since: int | None = None  # stale count when a 2nd publisher appeared
         limit = self.plant.config.torque_limit
         self.hold = TorqueHold(lambda v: sanitize_torque(v, limit), watchdog_ns)
         self.lock = threading.Lock()
@@ -122,6 +141,8 @@ class PlantNode(Node):
         self.pub_shape = self.create_publisher(Marker, tp.LINK_SHAPE, DISPLAY_QOS)
         self.pub_clock = (self.create_publisher(Clock, tp.CLOCK, CLOCK_QOS)
                           if self.mode == "lockstep" else None)
+        self.pub_status = self.create_publisher(JointState, tp.PLANT_STATUS, CONTROL_QOS)
+        self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         if in_loop:
             return
         self.sub_torque = self.create_subscription(JointState, tp.TORQUE_APPLIED,
@@ -129,6 +150,7 @@ class PlantNode(Node):
                                                    raw=self.wire.raw)
         self._rt_done = threading.Event()  # set by the tick thread; the executor finishes
         steady_timer(self, 0.05, lambda: self._rt_done.is_set() and self._finish())
+        steady_timer(self, 0.05, self._check_writers)
         self.get_logger().info(
             f"{self.mode} plant: period {self.period_ns} ns, {self.plant.model.N} elements, "
             f"{self.plant.config.integrator} step, {self.plant.config.sensors} sensors, "
@@ -162,6 +184,9 @@ class PlantNode(Node):
         if self.pub_clock is not None and k % self.clock_every == 0:
             clock = Clock(clock=tp.stamp_from_ns(t_ns))
             self.pub_clock.publish(clock)
+        detail = self.guard.sample(t_ns, m.xi, m.xi_dot, m.c_l)
+        if detail:
+            self._tripped(detail)
         msg = self.wire.joint_states(s)
         self._waiting_ns, self._sent_at = t_ns, time.monotonic_ns()
         if k == 0:
@@ -208,6 +233,12 @@ class PlantNode(Node):
                         f"{self._waiting_ns}: ignored")
             return
         self._waiting_ns = None
+        value, detail = self.guard.torque(value)
+        if detail:
+            self._tripped(detail)
+        if self._ending is not None:
+            self._finish()
+            return
         if self._last_sample():
             applied, status = sanitize_torque(value, self.plant.config.torque_limit)
             if status != "ok":
@@ -252,23 +283,108 @@ class PlantNode(Node):
             self.log.t0_ns = t0
             self.hold.start(t0)
         self._publish_sample()
-        while not self._stop.is_set():
+        stall_ns = self.stall_periods * period
+        stalled_at: int | None = None  # torque stamp held when a stall was met
+        while not self._stop.is_set() and self._ending is None:
             k = self.plant.k
             deadline = t0 + (k + 1) * period
             now = wait_until(deadline, self.busy_ns)
             with self.lock:
                 tick = self.hold.tick(k * period, now)
+                held = self.hold.stamp_ns
             self.log.tick(tick.on_time, now - deadline, self.hold.tripped)
             if tick.tripped:
                 self.get_logger().warning(
                     f"watchdog: no torque_applied for {self.hold.watchdog_ns / 1e9} s: "
                     "applying zero torque until commands return")
+            varpi = tick.varpi
+            if now - deadline > stall_ns:  # a stall: do not replay the missed ticks
+                missed = (now - deadline) // period
+                t0 = now - (k + 1) * period  # this tick is now on time; the next one period on
+                self.stalls += 1
+                stalled_at = held if held is not None else -1
+                self.get_logger().warning(
+                    f"stall: {missed} deadlines missed at sample {k}; deadlines re-anchored "
+                    f"(not replayed), zero torque until a fresh torque_applied "
+                    f"(stall #{self.stalls})")
+                self._publish_status()
+            if stalled_at is not None:
+                if held is not None and held > stalled_at and held >= k * period:
+                    stalled_at = None  # a command answering a sample after the stall
+                else:
+                    varpi = 0.0
+            varpi, detail = self.guard.torque(varpi)
+            if detail:
+                self._tripped(detail)
+                if self._ending is not None:
+                    break
             if self._last_sample():
-                self.log.applied(tick.varpi)
+                self.log.applied(varpi)
                 break
-            self.plant.advance(tick.varpi)
+            self.plant.advance(varpi)
             self.log.applied(self.plant.varpi)
             self._publish_sample()
+
+    # -- trips, writers, status -------------------------------------------------------
+    def _tripped(self, detail: str) -> None:
+        """A trip latched now: said, published; with trips.end_run the run ends (exit 3)."""
+        if self.guard.config.end_run:
+            self.get_logger().error(f"{detail}; the run ends (exit {TRIP_EXIT_CODE})")
+            self._end_early(detail, TRIP_EXIT_CODE)
+        else:
+            self.get_logger().error(f"{detail}; zero torque until reset_trip")
+        self._publish_status()
+
+    def _end_early(self, why: str, code: int) -> None:
+        if self._ending is None:
+            self._ending, self.exit_code = why, code
+            if self.mode == "realtime":
+                self._rt_done.set()  # the executor finishes; the tick thread stops
+            elif self._waiting_ns is None or self.done.done():
+                pass
+            else:
+                self._finish()
+
+    def _check_writers(self) -> None:
+        """One writer per loop topic: a second torque_applied publisher that also writes
+        (answers arrive twice or out of order, WRITER_EVIDENCE of them, after it appeared)
+        stops the torque and ends the run (exit 4); said once. The evidence keeps a killed
+        injector, whose endpoint lingers in discovery while a new one starts, from counting."""
+        if not self.one_writer or self._ending is not None or self.done.done():
+            return
+        n = self.sub_torque.get_publisher_count()
+        if n <= 1:
+            self._writers_since = None
+            return
+        with self.lock:
+            stale = self.rejected["stale"] + self.hold.counts["stale"]
+        if self._writers_since is None:
+            self._writers_since = stale
+        if stale - self._writers_since >= WRITER_EVIDENCE:
+            self.get_logger().error(
+                f"{n} publishers on {tp.TORQUE_APPLIED}: one writer per loop topic; zero "
+                f"torque, the run ends (exit {WRITERS_EXIT_CODE})")
+            self._end_early(f"{n} writers on {tp.TORQUE_APPLIED}", WRITERS_EXIT_CODE)
+            self._publish_status()
+
+    def _publish_status(self) -> None:
+        values = {**self.guard.status_values(), "stalls": float(self.stalls),
+                  "samples": float(self.plant.k + 1),
+                  "ended_early": float(self._ending is not None),
+                  "exit_code": float(self.exit_code)}
+        try:
+            self.pub_status.publish(tp.named_values_msg(self.plant.t_ns, values))
+        except Exception:  # the context may already be down (SIGINT)
+            pass
+
+    def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response
+                       ) -> Trigger.Response:
+        with self.lock:
+            response.success, response.message = self.guard.reset()
+        (self.get_logger().info if response.success else self.get_logger().warning)(
+            f"reset_trip: {response.message}")
+        self._publish_status()
+        return response
 
     def _tune_thread(self) -> None:
         refused = tune_thread(self.priority)
@@ -280,7 +396,13 @@ class PlantNode(Node):
         if self.done.done():
             return
         self._wall_s = (time.monotonic_ns() - self._first_ns) / 1e9 if self._first_ns else 0.0
-        self.get_logger().info(f"run complete: {self.plant.k + 1} samples; {self.stats()}")
+        if self._ending is not None:
+            self.get_logger().error(f"run ended early ({self._ending}) after "
+                                    f"{self.plant.k + 1} samples, exit {self.exit_code}; "
+                                    f"{self.stats()}")
+        else:
+            self.get_logger().info(f"run complete: {self.plant.k + 1} samples; {self.stats()}")
+        self._publish_status()
         self.done.set_result(True)
 
     def stats(self) -> str:
@@ -288,6 +410,11 @@ class PlantNode(Node):
             c = dict(self.hold.counts) if self.mode == "realtime" else {}
         c.update({k: v for k, v in self.rejected.items() if v})
         c["samples"] = self.plant.k + 1
+        if self.stalls:
+            c["stalls"] = self.stalls
+        if self.guard.latch.count:
+            c["trips"] = self.guard.latch.count
+            c["trip"] = self.guard.latch.reason
         if self._wall_s:
             c["wall_s"] = round(self._wall_s, 6)
         return json.dumps(c)

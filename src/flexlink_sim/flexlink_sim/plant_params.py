@@ -7,6 +7,10 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import Any
 
+from flexlink_common.plausibility import DEFAULTS as PLAUSIBILITY
+from flexlink_common.plausibility import DESCRIPTIONS as PLAUSIBILITY_TEXT
+from flexlink_sim.guard import DEFAULTS as TRIPS
+from flexlink_sim.guard import DESCRIPTIONS as TRIPS_TEXT
 from flexlink_sim.plant import PlantConfig
 
 MODES = ("realtime", "lockstep")
@@ -25,6 +29,10 @@ DEFAULTS: dict[str, Any] = {
     "executor": "events",
     "busy_wait": 0.0,
     "cdr": True,
+    "stall_periods": 20,
+    "one_writer": True,
+    "trips": dict(TRIPS),
+    "plausibility": dict(PLAUSIBILITY),
     "plant": asdict(PlantConfig()),  # the library's defaults: the paper's link and grid
 }
 
@@ -45,6 +53,13 @@ DESCRIPTIONS: dict[str, str] = {
                  "the tick then wakes within µs of its deadline, at that much CPU)",
     "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
            "(flexlink_common.cdr) | false: JointState objects",
+    "stall_periods": "realtime: deadlines missed in a row (a stall, e.g. SIGSTOP) before the "
+                     "tick re-anchors its deadlines and applies zero torque until a fresh "
+                     "torque_applied comes (the missed ticks are not replayed)",
+    "one_writer": "a second torque_applied publisher stops the torque and ends the run "
+                  "(exit 4)",
+    **TRIPS_TEXT,
+    **PLAUSIBILITY_TEXT,
     "plant.link.EI": "N m^2: bending stiffness EI of (1)",
     "plant.link.T": "N: axial tension T",
     "plant.link.l": "m: link length l",
