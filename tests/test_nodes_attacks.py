@@ -219,3 +219,114 @@ def test_a_second_torque_applied_writer_stops_the_plant_with_exit_4(tmp_path):
     assert plant.proc.returncode == 4, out
     assert out.count(f"publishers on {tp.TORQUE_APPLIED}") == 1  # said once
     assert tp.named_values(status[-1][1])[1]["exit_code"] == 4.0
+
+
+@pytest.mark.parametrize("node, topic", [("controller", tp.JOINT_STATES),
+                                         ("injector", tp.TORQUE_COMMAND)])
+def test_a_second_writer_on_a_relays_input_ends_it_with_exit_4(tmp_path, node, topic):
+    """A second plant made the controller reset itself 2936 times; a second controller made
+    the injector count 5875 repeats, with no warning. Two probe publishers each write their
+    own timeline: the relay says so once and ends (exit 4); the plant's watchdog then zeroes
+    the torque."""
+    with allocate_domain() as domain, Probe(domain) as probe:
+        probe.record(tp.TORQUE_COMMAND if node == "controller" else tp.TORQUE_APPLIED)
+        proc = start(node, domain, tmp_path, mode="realtime")
+        try:
+            ready = "taking joint_states" if node == "controller" else "taking torque_command"
+            assert proc.wait_for_output(ready, 30), proc.output()
+            pubs = [probe.publisher(topic), probe.publisher(topic)]
+            assert probe.wait_until(lambda: all(p.get_subscription_count() for p in pubs), 10)
+            sent = 0
+            while proc.proc.poll() is None and sent < 2000:
+                for i, pub in enumerate(pubs):  # two timelines, 0.5 s apart
+                    t_ns = (sent + 500 * i) * MS
+                    msg = (tp.joint_states_msg(tp.SensorSample(t_ns, 0.3, 0.0, 0.0, 0.0))
+                           if node == "controller" else tp.torque_msg(t_ns, 0.1))
+                    pub.publish(msg)
+                sent += 1
+                probe.wait_until(lambda: False, 0.002)
+            proc.proc.wait(timeout=10)
+        finally:
+            proc.kill()
+    out = proc.log_path.read_text()
+    assert proc.proc.returncode == 4, out
+    assert out.count(f"2 publishers on {topic}") == 1
+
+
+def test_a_stall_is_not_replayed(tmp_path):
+    """After a 2 s SIGSTOP of the plant about 2000 missed ticks ran back to back (1 in 3
+    runs diverged). The probe answers every sample with 0.1 N m; the plant is stopped for
+    1 s: it re-anchors its deadlines (one late tick, not a thousand), applies zero torque
+    until a fresh command, counts the stall and says so."""
+    import json
+    import os
+    import signal
+
+    n = 2000
+    samples = tmp_path / "samples.npz"
+    with allocate_domain() as domain, Probe(domain) as probe:
+        pub = probe.publisher(tp.TORQUE_APPLIED)
+        seen = []
+
+        def answer(msg):
+            t_ns = tp.ns_from_stamp(msg.header.stamp)
+            seen.append(t_ns)
+            pub.publish(tp.torque_msg(t_ns, 0.1))
+
+        probe.on(tp.JOINT_STATES, answer)
+        plant = start("plant", domain, tmp_path, mode="realtime", duration=(n - 1) * 1e-3,
+                      samples_file=str(samples), min_subscribers=1,
+                      **{"plant.initial_state": "rest", "trips.enabled": False,
+                         "watchdog_timeout": 5.0})
+        try:
+            assert probe.wait_until(lambda: len(seen) > 300, 60)
+            os.kill(plant.proc.pid, signal.SIGSTOP)
+            probe.wait_until(lambda: False, 1.0)
+            os.kill(plant.proc.pid, signal.SIGCONT)
+            plant.proc.wait(timeout=120)
+        finally:
+            plant.kill()
+    out = plant.log_path.read_text()
+    assert plant.proc.returncode == 0, out
+    assert "stall:" in out and "deadlines re-anchored" in out
+    d = np.load(samples)
+    stats = json.loads(str(d["stats"]))
+    assert stats["stalls"] >= 1
+    late = d["tick_late_ns"]
+    # replayed, every missed tick would be late by up to the stall (hundreds of them)
+    assert np.count_nonzero(late > 200 * MS) <= stats["stalls"], np.count_nonzero(late > 200 * MS)
+    varpi = d["varpi"]
+    k = int(np.argmax(late > 200 * MS))
+    assert varpi[k] == 0.0  # the tick after the stall: zero torque, not the stale command
+
+
+def test_a_starved_controller_integrates_real_gaps_and_holds_across_long_ones(tmp_path):
+    """Issue 10: under load the controller warned that samples came 2-5 ms apart, then kept
+    stepping its adaptive laws by the nominal period. The probe starves it deterministically
+    (dropped samples, a burst, a 20-period hole): every answer equals the law integrating
+    over the stamps' real gaps and holding across the hole (max_sample_gap, 5 periods)."""
+    stamps = list(range(0, 50)) + list(range(52, 80, 3)) + list(range(80, 90)) \
+        + list(range(110, 140))  # dropped (3-period gaps), then a 20-period hole
+    with allocate_domain() as domain, Probe(domain) as probe:
+        commands = probe.record(tp.TORQUE_COMMAND)
+        ctrl = start("controller", domain, tmp_path, mode="realtime", controller="diftc")
+        try:
+            assert ctrl.wait_for_output("taking joint_states", 30), ctrl.output()
+            pub = probe.publisher(tp.JOINT_STATES)
+            assert probe.wait_until(lambda: pub.get_subscription_count() >= 1, 10)
+            for i, k in enumerate(stamps):
+                pub.publish(tp.joint_states_msg(tp.SensorSample(
+                    k * MS, 0.3 + 0.002 * k, 0.5, 0.01, 0.0)))
+                assert probe.wait_until(lambda i=i: len(commands) > i, 10), k
+        finally:
+            assert ctrl.stop() == 0, ctrl.output()
+    ref = make_controller("diftc", sample_period=1e-3)
+    nominal = make_controller("diftc", sample_period=1e-3)  # the old rule: one period a step
+    differs = 0
+    for i, (k, (_, msg)) in enumerate(zip(stamps, commands, strict=True)):
+        t_ns, u = tp.torque_value(msg)
+        assert t_ns == k * MS
+        assert u == ref.update(Sample(k * 1e-3, 0.3 + 0.002 * k, 0.5, 0.01, k * MS)).u
+        differs += u != nominal.update(Sample(i * 1e-3, 0.3 + 0.002 * k, 0.5, 0.01, i * MS)).u
+    assert ref.held == 1 and differs > 0  # the hole was held; the gaps were not one period
+    assert "hold across gaps" in ctrl.log_path.read_text()

@@ -66,8 +66,9 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
               on_shutdown: Callable[[Node], None] | None = None) -> int:
     """Build several nodes (in order) and spin them in one executor of the first one's kind.
 
-    The process ends at SIGINT/SIGTERM, or when every node that has a ``done`` future has
-    completed it; ``on_shutdown(node)`` then runs for each node, in reverse order.
+    The process ends at SIGINT/SIGTERM, when every node that has a ``done`` future has
+    completed it, or at once when a node sets a non-zero ``abort_code`` (a safety stop: the
+    process exits with it); ``on_shutdown(node)`` then runs for each node, in reverse order.
     """
     default_network_env()
     stop = threading.Event()
@@ -98,10 +99,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
         context = nodes[0].context
         # spin_once in a loop: rclpy 7.1.6's EventsExecutor.spin() runs no callback at all
         while context.ok() and not stop.is_set() and not (futures and all(
-                f.done() for f in futures)):
+                f.done() for f in futures)) and not _aborted(nodes):
             executor.spin_once(timeout_sec=0.1)
         if futures and all(f.done() for f in futures):
             code = max(int(getattr(n, "exit_code", 0)) for n in nodes)
+        code = max(code, _aborted(nodes))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as e:  # a bug: say it and fail, never hang
@@ -116,6 +118,10 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
                 node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def _aborted(nodes: Sequence[Node]) -> int:
+    return max((int(getattr(n, "abort_code", 0)) for n in nodes), default=0)
 
 
 def steady_timer(node: Node, period_s: float, callback: Callable[[], None]) -> Timer:

@@ -9,7 +9,12 @@ Both relays follow one protocol, written here once:
   said, and the relay resets;
 * a negative, backwards or far-future stamp is refused (not answered), counted and said at
   a throttled rate: one bad stamp never moves the relay's timeline;
-* silence longer than the timeout is said once (:meth:`RelayInput.check_silence`).
+* silence longer than the timeout is said once (:meth:`RelayInput.check_silence`);
+* one writer per loop topic (:meth:`RelayInput.check_writers`): a second publisher on the
+  input that also writes (repeats, restarts or refused stamps keep coming after it
+  appeared; a killed node's endpoint that lingers in discovery does not) is said once, and
+  the relay ends with exit ``WRITERS_EXIT_CODE`` (the plant's watchdog then zeroes the
+  torque).
 
 The bookkeeping itself is :mod:`liveness` (no rclpy); this module adds the logging.
 """
@@ -26,6 +31,9 @@ from .counted_log import CountedLog
 from .liveness import NEW, REFUSED, REPEAT, RESTART, SilenceMonitor, StampGate
 
 T = TypeVar("T")
+
+WRITERS_EXIT_CODE = 4
+WRITER_EVIDENCE = 3  # repeats, restarts or refused stamps that show a second writer writes
 
 
 class RelayInput(Generic[T]):
@@ -44,6 +52,7 @@ class RelayInput(Generic[T]):
         for kind in REFUSED:
             counts.setdefault(f"stamp_{kind}", 0)
         self._said = CountedLog(node.get_logger(), counts)
+        self._writers_since: int | None = None
         self._on_restart = on_restart
         self._restart_text = restart_text
         self._republish = republish
@@ -82,6 +91,23 @@ class RelayInput(Generic[T]):
 
     def answered(self, t_ns: int, answer: T) -> None:
         self.gate.answered(t_ns, answer)
+
+    def _disorder(self) -> int:
+        return self.counts[REPEAT] + self.counts[RESTART] + sum(
+            self.counts[f"stamp_{kind}"] for kind in REFUSED)
+
+    def check_writers(self, publishers: int) -> str:
+        """'' while the input has one writer; the message (once) when a second one writes."""
+        if publishers <= 1:
+            self._writers_since = None
+            return ""
+        if self._writers_since is None:
+            self._writers_since = self._disorder()
+        if self._writers_since < 0 or self._disorder() - self._writers_since < WRITER_EVIDENCE:
+            return ""
+        self._writers_since = -1  # said
+        return (f"{publishers} publishers on {self.topic}, and their stamps interleave: one "
+                f"writer per loop topic; this node stops (exit {WRITERS_EXIT_CODE})")
 
     def check_silence(self) -> None:
         """Say once when nothing came for the timeout (call from a timer)."""

@@ -52,6 +52,7 @@ from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, make_executor, run
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
+from flexlink_common.relay import WRITER_EVIDENCE
 from flexlink_common.rt import tune_thread
 from flexlink_sim.sensors import Measurement
 
@@ -110,6 +111,8 @@ class DriverNode(LifecycleNode):
         self._supervisor: threading.Thread | None = None
         self._write_lock = threading.Lock()  # a write and the supervisor's 0 V never cross
         self._read_since: int | None = None  # monotonic ns the loop's pending read began
+        self._writers_since: int | None = None  # stale count when a 2nd publisher appeared
+        self._writers_said = False
         self._pending_start = False  # active, waiting for the graph before the task starts
         self._ended: str | None = None  # set by the loop thread: "finished" or a failure
         self._said = CountedLog(self.get_logger())
@@ -436,8 +439,34 @@ class DriverNode(LifecycleNode):
         self._publish_status({})
         return response
 
+    def _check_writers(self) -> None:
+        """One writer per loop topic: a second torque_applied publisher that writes (stale
+        torques keep coming after it appeared) ends the run with 0 V (exit 1), said once."""
+        if self._thread is None or self._ended is not None or self._writers_said:
+            return
+        n = self.sub_torque.get_publisher_count()
+        with self._lock:
+            stale = self.core.hold.counts["stale"]
+        if n <= 1:
+            self._writers_since = None
+            return
+        if self._writers_since is None:
+            self._writers_since = stale
+        if stale - self._writers_since >= WRITER_EVIDENCE:
+            self._writers_said = True
+            why = (f"{n} publishers on {topics.TORQUE_APPLIED}, and their torques interleave: "
+                   "one writer per loop topic")
+            with self._write_lock:
+                self._stop.set()  # the loop writes nothing more
+            with self._session_lock:
+                errors = self.session.close() if self.session is not None else []
+                report = self.session.output_report() if self.session is not None else ""
+            self.get_logger().error(f"{why}: {report}; card closed{_also(errors)}")
+            self._ended = why
+
     def _supervise(self) -> None:
         """On the executor thread: start a pending task, follow a loop that ended."""
+        self._check_writers()
         if self._pending_start and self._graph_ready():
             if self._start_task() != TransitionCallbackReturn.SUCCESS:
                 self._ended = self.last_error
