@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from rclpy.node import Node
 
@@ -108,6 +108,16 @@ class RelayInput(Generic[T]):
         self._writers_since = -1  # said
         return (f"{publishers} publishers on {self.topic}, and their stamps interleave: one "
                 f"writer per loop topic; this node stops (exit {WRITERS_EXIT_CODE})")
+
+    def watch_writers(self, node: Any, sub: Any) -> None:
+        """From a timer: a second writer on ``sub``'s topic is said and sets
+        ``node.abort_code`` (node_main then ends the process with it)."""
+        if sub is None or getattr(node, "abort_code", 0):
+            return
+        said = self.check_writers(sub.get_publisher_count())
+        if said:
+            self.node.get_logger().error(said)
+            node.abort_code = WRITERS_EXIT_CODE
 
     def check_silence(self) -> None:
         """Say once when nothing came for the timeout (call from a timer)."""

@@ -39,7 +39,7 @@ from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
-from flexlink_common.relay import WRITERS_EXIT_CODE, RelayInput
+from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import positive
 from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RUNTIME
@@ -90,7 +90,7 @@ class ControllerNode(Node):
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
-        steady_timer(self, 0.1, self._check_writers)
+        steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
             "waiting for a torque_command subscriber")
@@ -162,14 +162,6 @@ class ControllerNode(Node):
 
     def _set_xi_d(self, value: float) -> None:
         self.get_logger().info(f"xi_d set to {self.step.set_xi_d(value)} rad")
-
-    def _check_writers(self) -> None:
-        if self.sub is None or self.abort_code:
-            return
-        said = self.input.check_writers(self.sub.get_publisher_count())
-        if said:
-            self.get_logger().error(said)
-            self.abort_code = WRITERS_EXIT_CODE
 
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""

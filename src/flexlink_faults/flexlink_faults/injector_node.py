@@ -42,7 +42,7 @@ from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
-from flexlink_common.relay import WRITERS_EXIT_CODE, RelayInput
+from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import positive
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
@@ -95,7 +95,7 @@ class InjectorNode(Node):
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
-        steady_timer(self, 0.1, self._check_writers)
+        steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(f"injector {self.injector!r}; waiting for a "
                                "torque_applied subscriber")
         when_ready(self, lambda: self.pub_applied.get_subscription_count() >= 1,
@@ -166,14 +166,6 @@ class InjectorNode(Node):
     def _switch(self, stage: str, on: bool) -> None:
         self.step.set_enabled(stage, on)
         self.get_logger().info(f"{stage} switched {'on' if on else 'off'}")
-
-    def _check_writers(self) -> None:
-        if self.sub is None or self.abort_code:
-            return
-        said = self.input.check_writers(self.sub.get_publisher_count())
-        if said:
-            self.get_logger().error(said)
-            self.abort_code = WRITERS_EXIT_CODE
 
     def finish_run(self) -> None:
         """At the end of the process, before the node is destroyed."""

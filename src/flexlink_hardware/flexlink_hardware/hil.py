@@ -226,7 +226,8 @@ class CardSession:
     def output_report(self) -> str:
         """What is known of the motor output now, for the log: honest when writes failed."""
         if self.zero_written:
-            return "0 V written"
+            return "0 V written" + (" (after the card's watchdog had expired and set 0 V)"
+                                    if self.watchdog_expired else "")
         last = "no voltage" if self.written is None else f"{self.written:+.3f} V"
         dog = (" (the card's watchdog expired: it set 0 V itself)" if self.watchdog_expired
                else " (the card's watchdog, armed, sets 0 V on expiry)" if self.watchdog

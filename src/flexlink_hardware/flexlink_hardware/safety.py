@@ -41,8 +41,9 @@ class SafetyConfig:
     angle_limit: float = 1.6  # rad of hub angle |ξ| (from the zero at configure) → trip
     reset_hold: float = 0.5  # s inside the limits before reset_trip is accepted
     implausible_trip: int = 5  # consecutive implausible samples (each refused, 0 V) -> trip
-    read_timeout: float = 0.05  # s a HIL read may block before the supervisor writes 0 V
-    card_watchdog: float = 0.2  # s: the card's own watchdog (0 V on expiry), reloaded per write
+    read_timeout: float = 0.1  # s a HIL read may block before the supervisor writes 0 V
+    card_watchdog: float = 0.5  # s: the card's own watchdog (0 V on expiry), reloaded per
+    #                             write (as long as the task buffer: 500 samples at 1 kHz)
 
     def __post_init__(self) -> None:
         for f in fields(self):
