@@ -27,8 +27,10 @@ def test_killing_the_injector_trips_the_watchdog_and_restarting_it_resumes(tmp_p
     with allocate_domain() as domain:
         injector = start("injector", domain, tmp_path)
         controller = start("controller", domain, tmp_path)
+        # trips off: under load real-time DIFTC can run away (issue 10) and trip the plant
+        # (its own test is in test_nodes_attacks); this one is about the watchdog
         plant = start("plant", domain, tmp_path, samples_file=str(samples),
-                      watchdog_timeout=WATCHDOG)
+                      watchdog_timeout=WATCHDOG, **{"trips.enabled": False})
         procs = [injector, controller, plant]
         try:
             assert plant.wait_for_output("graph matched", 60), plant.output()

@@ -106,7 +106,9 @@ def test_lockstep_recorded_run_is_the_offline_study(tmp_path):
 
 
 def test_realtime_1khz_recorded_run_loses_nothing(tmp_path):
-    bag, logs = run_graph(tmp_path, "realtime", 3.0)
+    # under load real-time DIFTC can run away (issue 10) and the plant then trips and ends
+    # the run (exit 3; tested in test_nodes_attacks): this test is about the recording
+    bag, logs = run_graph(tmp_path, "realtime", 3.0, "--param", "plant:trips.enabled:=false")
     pub = published(logs)
     b = BagReader(bag)
     assert b.warnings == []

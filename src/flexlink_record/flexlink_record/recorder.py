@@ -365,7 +365,6 @@ def presubscribe_topics(namespace: str) -> dict[str, str]:
         q(T.JOINT_STATES): js, q(T.TORQUE_COMMAND): js, q(T.TORQUE_APPLIED): js,
         q(T.CONTROLLER_STATE): js, q(T.FAULT_STATE): js, q(T.DEFLECTION_PROFILE): js,
         q(T.LINK_SHAPE): "visualization_msgs/msg/Marker", q(T.CLOCK): "rosgraph_msgs/msg/Clock",
-        q(T.PLANT_STATUS): js,
         "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
         "/rosout": "rcl_interfaces/msg/Log",
     }

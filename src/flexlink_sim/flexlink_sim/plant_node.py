@@ -141,7 +141,7 @@ class PlantNode(Node):
         self.pub_shape = self.create_publisher(Marker, tp.LINK_SHAPE, DISPLAY_QOS)
         self.pub_clock = (self.create_publisher(Clock, tp.CLOCK, CLOCK_QOS)
                           if self.mode == "lockstep" else None)
-        self.pub_status = self.create_publisher(JointState, tp.PLANT_STATUS, CONTROL_QOS)
+        self.pub_status: Any = None  # plant_status, created at the first event (a trip...)
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         if in_loop:
             return
@@ -373,6 +373,9 @@ class PlantNode(Node):
                   "ended_early": float(self._ending is not None),
                   "exit_code": float(self.exit_code)}
         try:
+            if self.pub_status is None:  # a run without events has no plant_status topic
+                self.pub_status = self.create_publisher(JointState, tp.PLANT_STATUS,
+                                                        CONTROL_QOS)
             self.pub_status.publish(tp.named_values_msg(self.plant.t_ns, values))
         except Exception:  # the context may already be down (SIGINT)
             pass
@@ -402,7 +405,8 @@ class PlantNode(Node):
                                     f"{self.stats()}")
         else:
             self.get_logger().info(f"run complete: {self.plant.k + 1} samples; {self.stats()}")
-        self._publish_status()
+        if self.pub_status is not None:  # the events' final word
+            self._publish_status()
         self.done.set_result(True)
 
     def stats(self) -> str:

@@ -29,7 +29,7 @@ DEFAULTS: dict[str, Any] = {
     "executor": "events",
     "busy_wait": 0.0,
     "cdr": True,
-    "stall_periods": 20,
+    "stall_periods": 100,
     "one_writer": True,
     "trips": dict(TRIPS),
     "plausibility": dict(PLAUSIBILITY),
