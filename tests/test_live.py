@@ -106,6 +106,51 @@ def test_gate_opens_for_a_client_on_every_channel_or_after_its_burst():
     assert not g.open(9.0)
 
 
+def test_the_tee_writes_the_bag_first_and_never_fails_it_for_the_view():
+    import foxglove
+
+    from flexlink_record.live import LiveSink, TeeWriter
+
+    class Bag:
+        options = object()
+
+        def __init__(self):
+            self.topics, self.written, self.ticks = [], [], 0
+
+        def add_topic(self, name, type_name, offers=None, type_hash="", definition=None):
+            self.topics.append(name)
+            return len(self.topics) - 1
+
+        def write(self, channel, log_time, pub, data, seq=0):
+            self.written.append((channel, pub))
+
+        def tick(self):
+            self.ticks += 1
+
+        def close(self):
+            return "closed"
+
+    def broken(type_name, data):
+        raise ValueError("not CDR")
+
+    sink = LiveSink(foxglove.Context(), 10_000_000, broken, "/a", "/shape")
+    sink.advertise([("/a", "sensor_msgs/msg/JointState", "Header header\n")])
+    bag = Bag()
+    tee = TeeWriter(bag, sink)
+    a = tee.add_topic("/a", "sensor_msgs/msg/JointState")
+    b = tee.add_topic("/rosout", "rcl_interfaces/msg/Log")  # recorded, not served
+    for k in range(25):
+        tee.write(a, 0, k * 1_000_000, b"\x00\x01\x00\x00")
+    tee.write(b, 0, 0, b"")
+    tee.tick()
+    assert bag.written == [(a, k * 1_000_000) for k in range(25)] + [(b, 0)]
+    assert bag.ticks == 1 and tee.options is bag.options and tee.close() == "closed"
+    # the view took what the bag got, showed 1 in 10, and could not draw them (said, not
+    # raised)
+    assert sink.taken() == {"/a": 25} and sink.counts()["/a"] == 3
+    assert "not CDR" in sink.errors["/a"] and tee.view_failures == 0
+
+
 # -- a lockstep run, watched ----------------------------------------------------------
 def _node() -> str:
     node = shutil.which("node")
@@ -124,7 +169,7 @@ def _read_address(proc: subprocess.Popen, lines: list[str], timeout: float) -> s
         assert proc.stdout is not None
         for line in proc.stdout:
             lines.append(line)
-            if "[live] Foxglove:" in line and not found:
+            if "Foxglove: open connection" in line and not found:
                 found.append(line.rsplit("→", 1)[-1].strip())
                 ready.set()
         ready.set()
@@ -154,17 +199,27 @@ def _ts_ns(ts: dict) -> int:
     return int(ts["seconds"]) * 1_000_000_000 + int(ts["nanos"])
 
 
-@pytest.fixture(scope="module")
-def watched_run(tmp_path_factory):
-    """run_graph lockstep 2 s --record --live 0 --live-wait, with the node client on it."""
+@pytest.fixture(scope="module", params=["recorder", "node"])
+def watched_run(request, tmp_path_factory):
+    """run_graph lockstep 2 s --live 0 --live-wait, with the node client on it, and a bag of
+    the same run. "recorder": --record too, so the recorder serves the view from its own
+    subscriptions; "node": the live node on its own, beside a recorder started first."""
     node = _node()
-    tmp = tmp_path_factory.mktemp("live")
+    tmp = tmp_path_factory.mktemp(f"live_{request.param}")
     bag = tmp / "run.mcap"
     lines: list[str] = []
     with allocate_domain() as domain:
+        extra = ["--record", str(bag)]
+        recorder = None
+        if request.param == "node":
+            recorder = NodeProcess("flexlink_record", "recorder", ["--output", str(bag)],
+                                   domain, tmp)
+            assert recorder.wait_for_output("ready", 60), recorder.output()
+            # the plant waits for the controller, the recorder and the live node
+            extra = ["--param", "plant:min_subscribers:=3"]
         graph = subprocess.Popen(
             [str(executable("flexlink_bringup", "run_graph")), "--mode", "lockstep",
-             "--duration", "2", "--record", str(bag), "--live", "127.0.0.1:0", "--live-wait",
+             "--duration", "2", "--live", "127.0.0.1:0", "--live-wait", *extra,
              "--timeout", "200", "--domain-id", str(domain), "--log-dir", str(tmp / "logs")],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             env=ros_env(domain), start_new_session=True)
@@ -177,10 +232,14 @@ def watched_run(tmp_path_factory):
             if graph.poll() is None:
                 graph.kill()
                 graph.wait(5)
+            if recorder is not None:
+                assert recorder.stop() == 0, recorder.output()
     time.sleep(0.2)  # the reader thread's last lines
     out = "".join(lines)
     assert code == 0, out
     assert client.returncode == 0, client.stderr + out
+    host = "[recorder]" if request.param == "recorder" else "[live]"
+    assert any(host in x and "live view (" in x for x in out.splitlines()), out
     events = [json.loads(line) for line in client.stdout.splitlines()]
     return events, bag, out
 
@@ -277,6 +336,8 @@ def test_the_live_node_says_what_it_took_and_sent(watched_run):
     _, bag, out = watched_run
     _, msgs = _bag(bag)
     line = next(x for x in out.splitlines() if "live done:" in x)
+    # (hosted by the recorder, it takes what the bag gets by construction; on its own,
+    # through subscriptions of its own)
     taken = json.loads(line.split("taken ", 1)[1].split(", sent ", 1)[0].replace("'", '"'))
     # nothing lost on the way in: it took every message the recorder recorded
     assert taken == {t: len(msgs[t]) for t in ROS_TOPICS}
