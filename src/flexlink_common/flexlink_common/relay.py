@@ -5,8 +5,16 @@ Both relays follow one protocol, written here once:
 * an input that comes back after a silence is said once ("<topic> resumed after ...");
 * a repeated stamp (the lockstep plant re-sent a sample whose answer it never got) is
   answered again with the cached answer, without stepping the relay's state twice;
-* a stamp that went back (the plant restarted) is said, and the relay resets;
-* silence longer than the timeout is said once (:meth:`RelayInput.check_silence`).
+* a restart (the plant's clock back at 0, or a jump back confirmed by the next stamp) is
+  said, and the relay resets;
+* a negative, backwards or far-future stamp is refused (not answered), counted and said at
+  a throttled rate: one bad stamp never moves the relay's timeline;
+* silence longer than the timeout is said once (:meth:`RelayInput.check_silence`);
+* one writer per loop topic (:meth:`RelayInput.check_writers`): a second publisher on the
+  input that also writes (repeats, restarts or refused stamps keep coming after it
+  appeared; a killed node's endpoint that lingers in discovery does not) is said once, and
+  the relay ends with exit ``WRITERS_EXIT_CODE`` (the plant's watchdog then zeroes the
+  torque).
 
 The bookkeeping itself is :mod:`liveness` (no rclpy); this module adds the logging.
 """
@@ -15,13 +23,17 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from rclpy.node import Node
 
-from .liveness import NEW, REPEAT, RESTART, SilenceMonitor, StampGate
+from .counted_log import CountedLog
+from .liveness import NEW, REFUSED, REPEAT, RESTART, SilenceMonitor, StampGate
 
 T = TypeVar("T")
+
+WRITERS_EXIT_CODE = 4
+WRITER_EVIDENCE = 3  # repeats, restarts or refused stamps that show a second writer writes
 
 
 class RelayInput(Generic[T]):
@@ -37,6 +49,10 @@ class RelayInput(Generic[T]):
         self.counts = counts
         counts.setdefault(REPEAT, 0)
         counts.setdefault(RESTART, 0)
+        for kind in REFUSED:
+            counts.setdefault(f"stamp_{kind}", 0)
+        self._said = CountedLog(node.get_logger(), counts)
+        self._writers_since: int | None = None
         self._on_restart = on_restart
         self._restart_text = restart_text
         self._republish = republish
@@ -63,11 +79,16 @@ class RelayInput(Generic[T]):
             return None
 
     def admit(self, t_ns: int) -> bool:
-        """Note an arrival stamped t_ns; False when it was a repeat, already answered."""
+        """Note an arrival stamped t_ns; False when it was a repeat, already answered, or a
+        refused stamp (not to be answered)."""
         gap = self.silence.arrived(time.monotonic_ns())
         if gap is not None:
             self.node.get_logger().info(f"{self.topic} resumed after {gap / 1e9:.3f} s")
         kind = self.gate.classify(t_ns)
+        if kind in REFUSED:
+            self._said.warn(f"stamp_{kind}", f"{self.topic} stamped t={t_ns} ns refused: "
+                            f"{kind} (last answered t={self.gate.last_ns} ns)")
+            return False
         if kind == REPEAT and self.gate.answer is not None:
             self.counts[REPEAT] += 1
             self._republish(self.gate.answer)
@@ -82,6 +103,33 @@ class RelayInput(Generic[T]):
 
     def answered(self, t_ns: int, answer: T) -> None:
         self.gate.answered(t_ns, answer)
+
+    def _disorder(self) -> int:
+        return self.counts[REPEAT] + self.counts[RESTART] + sum(
+            self.counts[f"stamp_{kind}"] for kind in REFUSED)
+
+    def check_writers(self, publishers: int) -> str:
+        """'' while the input has one writer; the message (once) when a second one writes."""
+        if publishers <= 1:
+            self._writers_since = None
+            return ""
+        if self._writers_since is None:
+            self._writers_since = self._disorder()
+        if self._writers_since < 0 or self._disorder() - self._writers_since < WRITER_EVIDENCE:
+            return ""
+        self._writers_since = -1  # said
+        return (f"{publishers} publishers on {self.topic}, and their stamps interleave: one "
+                f"writer per loop topic; this node stops (exit {WRITERS_EXIT_CODE})")
+
+    def watch_writers(self, node: Any, sub: Any) -> None:
+        """From a timer: a second writer on ``sub``'s topic is said and sets
+        ``node.abort_code`` (node_main then ends the process with it)."""
+        if sub is None or getattr(node, "abort_code", 0):
+            return
+        said = self.check_writers(sub.get_publisher_count())
+        if said:
+            self.node.get_logger().error(said)
+            node.abort_code = WRITERS_EXIT_CODE
 
     def check_silence(self) -> None:
         """Say once when nothing came for the timeout (call from a timer)."""

@@ -37,9 +37,11 @@ from flexlink_common import topics as tp
 from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
+from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
+from flexlink_common.validation import positive
 from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from flexlink_control.factory import make_controller
 from flexlink_control.gains import GAINS, validate_gains
@@ -61,8 +63,12 @@ class ControllerNode(Node):
             gains = validate_gains(name, p[name] if name in GAINS else {})
             period = float(p["sample_period"])
             self.period_ns = period_to_ns(period, "sample_period")
-            self.law = make_controller(name, gains, sample_period=period, xi_d=p["xi_d"])
-            self.step = ControlStep(self.law, self.period_ns)
+            bounds = PlausibilityBounds.from_mapping(p["plausibility"])
+            self.law = make_controller(
+                name, gains, sample_period=period, xi_d=check_xi_d(p["xi_d"], bounds.xi_max),
+                u_max=positive("parameter", "u_max", p["u_max"]),
+                max_gap=positive("parameter", "max_sample_gap", p["max_sample_gap"]))
+            self.step = ControlStep(self.law, self.period_ns, bounds)
             timeout_ns = period_to_ns(float(p["sample_timeout"]), "sample_timeout")
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
@@ -79,10 +85,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, tp.TORQUE_COMMAND, CONTROL_QOS)
         self.pub_state = self.create_publisher(JointState, tp.CONTROLLER_STATE, CONTROL_QOS)
         self.sub: Any = None
+        self.abort_code = 0  # node_main ends the process with it (a second writer)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
+        steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
             "waiting for a torque_command subscriber")
@@ -121,7 +129,7 @@ class ControllerNode(Node):
     def answer_msgs(self, cmd: Command) -> tuple[Any, Any]:
         """torque_command and controller_state of one answer; a refusal is logged."""
         if cmd.refused:
-            self.said.warn("unusable", f"unusable sample at t={cmd.t_ns} ns answered with "
+            self.said.warn(cmd.kind, f"{cmd.kind} sample at t={cmd.t_ns} ns answered with "
                            f"zero torque: {cmd.refused}")
         w = self.wire
         state = None if cmd.state is None else w.named_values(cmd.t_ns, cmd.state)
@@ -141,7 +149,7 @@ class ControllerNode(Node):
                     successful=False, reason=f"{prm.name} can only be set at start")
             if prm.name == "xi_d":
                 try:
-                    value = check_xi_d(prm.value)
+                    value = check_xi_d(prm.value, self.step.plausibility.bounds.xi_max)
                 except ValueError as e:
                     return SetParametersResult(successful=False, reason=str(e))
                 changes.append(lambda v=value: self._set_xi_d(v))

@@ -8,6 +8,9 @@ import math
 from typing import Any
 
 from flexlink_common.param_file import TIME, Range
+from flexlink_common.plausibility import DEFAULTS as PLAUSIBILITY
+from flexlink_common.plausibility import DESCRIPTIONS as PLAUSIBILITY_TEXT
+from flexlink_control.base import MAX_GAP_PERIODS, ControllerBase
 from flexlink_control.gains import GAINS, to_dict
 
 DEFAULTS: dict[str, Any] = {
@@ -15,8 +18,11 @@ DEFAULTS: dict[str, Any] = {
     "xi_d": math.pi / 4,
     "sample_period": 1e-3,
     "sample_timeout": 0.5,
+    "u_max": ControllerBase.U_MAX,
+    "max_sample_gap": MAX_GAP_PERIODS * 1e-3,
     "executor": "events",
     "cdr": True,
+    "plausibility": dict(PLAUSIBILITY),
     **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
 }
 RUNTIME = ("xi_d", "use_sim_time")
@@ -42,15 +48,22 @@ _GAIN_TEXT = {
     "omega_leak": "[choice] zero: (22) as written | initial: leak toward omega_hat(0) (Lemma 1)",
     "T": "N: the plant's axial tension, as the law uses it",
     "I": "kg m^2: the plant's hub inertia, as the law uses it",
+    "omega_hat_max": "[choice] upper bound of omega_hat (projection; lower bound 0)",
+    "aleph_hat_max": "[choice] N m: upper bound of aleph_hat (projection; lower bound 0)",
     "k_d": "k_d: rate gain of PDC",
     "k_p": "k_p: angle gain of PDC",
 }
 
 DESCRIPTIONS: dict[str, str] = {
     "controller": "diftc | pdc | bc | ftc: the law, with its gains from the section of that name",
-    "xi_d": "rad: reference hub angle xi_d (pi/4); may be set while running",
+    "xi_d": "rad: reference hub angle xi_d (pi/4), within +-plausibility.xi_max; may be set "
+            "while running",
     "sample_period": "s: the plant's period (the adaptive laws' nominal Euler step)",
     "sample_timeout": "s without joint_states before saying they stopped",
+    "u_max": "N m: the actuator's range; u is limited to it before it leaves the controller",
+    "max_sample_gap": "s: the adaptive laws integrate over the real time between samples up "
+                      "to this gap, and hold across a longer one (a missing or late sample)",
+    **PLAUSIBILITY_TEXT,
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
     "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
            "(flexlink_common.cdr) | false: JointState objects",
@@ -62,6 +75,8 @@ RANGES: dict[str, Range] = {
     "xi_d": (-2 * math.pi, 2 * math.pi),
     "sample_period": TIME,
     "sample_timeout": TIME,
+    "u_max": (0.0, None),
+    "max_sample_gap": TIME,
     **{f"{name}.{key}": (0.0, None) for name, cls in GAINS.items()
        for key in (*cls.POSITIVE, *cls.NON_NEGATIVE) if key not in cls.VECTORS},
 }

@@ -71,7 +71,8 @@ class InjectorNode(Node):
         try:
             self.step: ActuatorStep = switchable(
                 {k: p[k] for k in INJECTOR_DEFAULTS},
-                positive("parameter", "sample_period", p["sample_period"]))
+                positive("parameter", "sample_period", p["sample_period"]),
+                positive("parameter", "torque_limit", p["torque_limit"]))
             self.injector = self.step.injector
             timeout_ns = period_to_ns(positive("parameter", "command_timeout",
                                                p["command_timeout"]), "command_timeout")
@@ -90,9 +91,11 @@ class InjectorNode(Node):
         self.pub_applied = self.create_publisher(JointState, tp.TORQUE_APPLIED, CONTROL_QOS)
         self.pub_fault = self.create_publisher(JointState, tp.FAULT_STATE, CONTROL_QOS)
         self.sub: Any = None
+        self.abort_code = 0  # node_main ends the process with it (a second writer)
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
+        steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(f"injector {self.injector!r}; waiting for a "
                                "torque_applied subscriber")
         when_ready(self, lambda: self.pub_applied.get_subscription_count() >= 1,

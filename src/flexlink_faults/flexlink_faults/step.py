@@ -20,7 +20,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .injector import Injector, make_injector
+from .injector import TORQUE_LIMIT, Injector, make_injector
 from .schedules import FaultState
 
 STAGES = ("deadzone", "faults")
@@ -38,9 +38,10 @@ class Applied:
     kind: str = ""  # the count it went to: "nonfinite" or "layout"
 
 
-def switchable(config: Mapping, period: float = 1e-3) -> ActuatorStep:
-    """make_injector(config) with both stages built (so either can be switched on while
-    running), then each switched as the config's ``enabled`` says."""
+def switchable(config: Mapping, period: float = 1e-3, limit: float = TORQUE_LIMIT
+               ) -> ActuatorStep:
+    """make_injector(config, period, limit) with both stages built (so either can be
+    switched on while running), then each switched as the config's ``enabled`` says."""
     full = {k: dict(v) if isinstance(v, Mapping) else v for k, v in config.items()}
     wanted = {}
     for stage in STAGES:
@@ -49,10 +50,10 @@ def switchable(config: Mapping, period: float = 1e-3) -> ActuatorStep:
             break  # make_injector refuses it, naming it
         wanted[stage] = section.get("enabled", True)
         section["enabled"] = True
-    step = ActuatorStep(make_injector(full, period))
+    step = ActuatorStep(make_injector(full, period, limit))
     for stage, on in wanted.items():
         if not isinstance(on, bool):
-            make_injector(config, period)  # refuses it, with the library's message
+            make_injector(config, period, limit)  # refuses it, with the library's message
         step.set_enabled(stage, on)
     return step
 
