@@ -20,6 +20,7 @@
 
   <buildtool_depend>python3-setuptools</buildtool_depend>
   <build_depend>flexlink_common</build_depend>
+  <build_depend>flexlink_sim</build_depend>
   <build_depend>python3-numpy</build_depend>
   <build_depend>python3-yaml</build_depend>
 
