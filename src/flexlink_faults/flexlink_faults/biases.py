@@ -4,9 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
 
 from flexlink_common.validation import non_negative, real
+
+
+def _math(a: Any) -> Any:
+    """numpy for arrays of times (the batched loop), math for floats (one sample)."""
+    return np if isinstance(a, np.ndarray) else math
 
 
 @runtime_checkable
@@ -16,7 +23,9 @@ class Bias(Protocol):
     def __call__(self, t: float) -> float: ...
 
     def mean(self, a: float, b: float) -> float:
-        """The average of U_f over [a, b], a < b (what a zero-order hold applies)."""
+        """The average of U_f over [a, b], a < b (what a zero-order hold applies).
+
+        a and b may also be numpy arrays of interval ends (the batched loop)."""
         ...
 
 
@@ -33,7 +42,7 @@ class ConstantBias:
         return self.value
 
     def mean(self, a: float, b: float) -> float:
-        return self.value
+        return self.value + 0.0 * a  # the shape of a (a float stays a float)
 
 
 @dataclass(frozen=True)
@@ -54,9 +63,10 @@ class ExpDecayBias:
         """amplitude (e^(-rate a) - e^(-rate b)) / (rate (b - a)), through expm1 (no
         cancellation on a 1 ms interval)."""
         if self.rate == 0.0:
-            return self.amplitude
+            return self.amplitude + 0.0 * a
+        m = _math(a)
         w = self.rate * (b - a)
-        return -self.amplitude * math.exp(-self.rate * a) * math.expm1(-w) / w
+        return -self.amplitude * m.exp(-self.rate * a) * m.expm1(-w) / w
 
 
 @dataclass(frozen=True)
@@ -79,8 +89,13 @@ class SineBias:
 
     def mean(self, a: float, b: float) -> float:
         """amplitude sin(w m + phase) sin(w d) / (w d), m the midpoint, d the half-width."""
+        m = _math(a)
         w = 2.0 * math.pi * self.frequency_hz
         x = w * 0.5 * (b - a)
-        sinc = 1.0 if x == 0.0 else math.sin(x) / x
-        return self.amplitude * math.sin(w * 0.5 * (a + b) + self.phase) * sinc
+        if m is np:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                sinc = np.where(x == 0.0, 1.0, np.sin(x) / x)
+        else:
+            sinc = 1.0 if x == 0.0 else math.sin(x) / x
+        return self.amplitude * m.sin(w * 0.5 * (a + b) + self.phase) * sinc
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +33,24 @@ def regressor(u: float, s_r: float, s_l: float) -> tuple[float, float, float, fl
     return (s_r * u, -s_r, s_l * u, -s_l)
 
 
+def dead_zone(u: Any, d_r: Any, d_l: Any, rho_r: Any, rho_l: Any) -> Any:
+    """(5): d_r (u - rho_r) if u >= rho_r, 0 inside (rho_l, rho_r), d_l (u - rho_l) below.
+
+    On floats, or on numpy arrays over a batch (each member its own slopes and breakpoints;
+    d = 1, rho = 0 is the identity, a member without a dead-zone). A NaN command passes
+    through as NaN (it is never silently turned into 0).
+    """
+    if isinstance(u, np.ndarray):
+        inside = np.where(np.isnan(u), math.nan, 0.0)
+        return np.where(u >= rho_r, d_r * (u - rho_r),
+                        np.where(u <= rho_l, d_l * (u - rho_l), inside))
+    if u >= rho_r:
+        return d_r * (u - rho_r)
+    if u <= rho_l:
+        return d_l * (u - rho_l)
+    return math.nan if math.isnan(u) else 0.0
+
+
 @dataclass(frozen=True)
 class DeadZone:
     """Non-symmetric dead-zone U = D(u) with slopes d_r, d_l and breakpoints rho_l < 0 < rho_r."""
@@ -52,15 +71,8 @@ class DeadZone:
             raise ValueError(f"DeadZone: rho_l must be < 0, got rho_l={self.rho_l!r}")
 
     def __call__(self, u: float) -> float:
-        """(5): d_r (u - rho_r) if u >= rho_r, 0 inside (rho_l, rho_r), d_l (u - rho_l) below.
-
-        A NaN command passes through as NaN (it is never silently turned into 0).
-        """
-        if u >= self.rho_r:
-            return self.d_r * (u - self.rho_r)
-        if u <= self.rho_l:
-            return self.d_l * (u - self.rho_l)
-        return math.nan if math.isnan(u) else 0.0
+        """(5), see :func:`dead_zone`."""
+        return dead_zone(u, self.d_r, self.d_l, self.rho_r, self.rho_l)
 
     @property
     def sigma(self) -> np.ndarray:

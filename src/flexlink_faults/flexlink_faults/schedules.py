@@ -10,7 +10,7 @@ import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -36,8 +36,10 @@ __all__ = [
     "RandomRecurringFaults",
     "SineBias",
     "StuckActuator",
+    "faulted",
     "faulted_torque",
     "combine",
+    "hold_interval_states",
 ]
 
 
@@ -62,10 +64,23 @@ class FaultState:
 NO_FAULT = FaultState(active=False, phi=1.0, U_f=0.0, fraction=0.0)
 
 
+def faulted(U: Any, phi: Any, U_f: Any) -> Any:
+    """(16) averaged over the hold interval: varpi = phi U + U_f (floats or arrays over a
+    batch; a healthy interval has phi = 1, U_f = 0, which gives U exactly)."""
+    return phi * U + U_f
+
+
 def faulted_torque(U: float, fault: FaultState) -> float:
     """(16), averaged over the hold interval: varpi = phi U + U_f while a fault is active,
     varpi = U otherwise."""
-    return fault.phi * U + fault.U_f if fault.active else U
+    return faulted(U, fault.phi, fault.U_f) if fault.active else U
+
+
+def add_part(fraction: Any, phi: Any, U_f: Any, f: Any, phi_j: Any,
+             mean_j: Any) -> tuple[Any, Any, Any]:
+    """Fault j's share of the hold interval's averages (see :class:`FaultState`):
+    fraction + f_j, sum of f_j (1 - phi_j), sum of f_j mean(U_f,j); floats or arrays."""
+    return fraction + f, phi + f * (1.0 - phi_j), U_f + f * mean_j
 
 
 def overlap_ns(t0_ns: int, t1_ns: int, start_ns: float, end_ns: float) -> int:
@@ -88,10 +103,8 @@ def combine(t0_ns: int, t1_ns: int,
     span = t1_ns - t0_ns
     fraction = phi = U_f = 0.0
     for length, phi_j, bias_j, a, b in parts:
-        f = length / span
-        fraction += f
-        phi += f * (1.0 - phi_j)
-        U_f += f * bias_j.mean(a, b)
+        fraction, phi, U_f = add_part(fraction, phi, U_f, length / span, phi_j,
+                                      bias_j.mean(a, b))
     return FaultState(active=True, phi=1.0 - phi, U_f=U_f, fraction=fraction)
 
 
@@ -109,10 +122,18 @@ class FaultSchedule(Protocol):
     def reset(self) -> None: ...
 
 
+Window = tuple[int, float, float, Bias]  # (onset ns, end ns or inf, phi_j, bias_j)
+
+
 class _StatelessSchedule:
     """A schedule whose FaultState depends on the hold interval only."""
 
     def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
+        raise NotImplementedError
+
+    def windows(self, until_ns: int) -> list[Window]:
+        """The fault windows with an onset before ``until_ns``, in time order (what the
+        batched loop decides every hold interval from at once, :func:`hold_interval_states`)."""
         raise NotImplementedError
 
     def apply(self, t0_ns: int, t1_ns: int, U: float) -> tuple[float, FaultState]:
@@ -129,6 +150,9 @@ class NoFaults(_StatelessSchedule):
 
     def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
         return NO_FAULT
+
+    def windows(self, until_ns: int) -> list[Window]:
+        return []
 
     def __repr__(self) -> str:
         return "NoFaults()"
@@ -168,6 +192,15 @@ class PaperFaults40(_StatelessSchedule):
                 parts.append((length, self.phi, self.bias, lo / 1e9, (lo + length) / 1e9))
             j += 1
         return combine(t0_ns, t1_ns, parts)
+
+    def windows(self, until_ns: int) -> list[Window]:
+        out: list[Window] = []
+        j = 0
+        while 2_000_000_000 * j < min(until_ns, self._horizon_ns):
+            s = 2_000_000_000 * j
+            out.append((s, min(s + 1_000_000_000, self._horizon_ns), self.phi, self.bias))
+            j += 1
+        return out
 
     def __repr__(self) -> str:
         return (
@@ -263,6 +296,11 @@ class IntervalFaults(_StatelessSchedule):
             parts.append((length, iv.phi, iv.bias, lo / 1e9, (lo + length) / 1e9))
         return combine(t0_ns, t1_ns, parts)
 
+    def windows(self, until_ns: int) -> list[Window]:
+        return [(s, e, iv.phi, iv.bias)
+                for s, e, iv in zip(self._onsets, self._ends, self.intervals, strict=True)
+                if s < until_ns]
+
     def __repr__(self) -> str:
         return f"IntervalFaults({self.intervals!r})"
 
@@ -317,6 +355,39 @@ class RandomRecurringFaults(IntervalFaults):
             f"RandomRecurringFaults(seed={self.seed}, horizon={self.horizon}, gap={self.gap}, "
             f"length={self.length}, phi={self.phi}, bias={self.bias})"
         )
+
+
+def hold_interval_states(schedule: FaultSchedule | None, n: int,
+                         period_ns: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(active, phi, U_f) of the hold intervals [k P, (k+1) P), k < n, all at once.
+
+    The same averages as ``schedule.apply`` gives interval by interval (:func:`combine`,
+    :func:`add_part`), computed over the samples each window meets: what the batched loop
+    needs (every member's fault law decided before its run, by its own schedule). Only
+    stateless schedules (none, paper40, intervals, random); a stuck actuator depends on
+    the torque applied before it and is refused.
+    """
+    fraction = np.zeros(n)
+    phi = np.zeros(n)
+    U_f = np.zeros(n)
+    if schedule is not None:
+        if not isinstance(schedule, _StatelessSchedule):
+            raise ValueError(f"the batched loop takes stateless fault schedules only "
+                             f"(none, paper40, intervals, random), not {schedule!r}")
+        end_ns = n * period_ns
+        for s, e, phi_j, bias_j in schedule.windows(end_ns):
+            e_ns = int(min(e, end_ns))
+            k0, k1 = s // period_ns, min(n, -(-e_ns // period_ns))  # samples k0 .. k1 - 1
+            if k0 >= k1:
+                continue
+            t0 = np.arange(k0, k1, dtype=np.int64) * period_ns
+            lo = np.maximum(t0, s)
+            length = np.minimum(t0 + period_ns, e_ns) - lo
+            ks = slice(k0, k1)
+            fraction[ks], phi[ks], U_f[ks] = add_part(
+                fraction[ks], phi[ks], U_f[ks], length / period_ns, phi_j,
+                bias_j.mean(lo / 1e9, (lo + length) / 1e9))
+    return fraction > 0.0, 1.0 - phi, U_f
 
 
 class StuckActuator:

@@ -46,6 +46,15 @@ def sanitize_torque(varpi: float, limit: float) -> tuple[float, str]:
     return value, "ok"
 
 
+def sanitize_torques(varpi: np.ndarray, limit: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`sanitize_torque` over a batch: (values, non-finite mask, clipped mask)."""
+    nonfinite = ~np.isfinite(varpi)
+    value = np.where(nonfinite, 0.0, varpi)
+    clipped = np.abs(value) > limit
+    return np.clip(value, -limit, limit), nonfinite, clipped
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """Everything that defines a simulated plant; validated, with the paper's defaults."""

@@ -90,10 +90,34 @@ class RigSensorConfig:
         return cls(**values)
 
 
-class FilteredDifference:
-    """ẏ ≈ first-order low-pass of (y_k − y_{k−1})/h (backward Euler of ω_c/(s+ω_c)·s)."""
+def _math(x: Any) -> Any:
+    """numpy for arrays over a batch, math for one sample's floats."""
+    return np if isinstance(x, np.ndarray) else math
 
-    def __init__(self, h: float, cutoff_hz: float) -> None:
+
+def encoder_reading(xi: Any, count: Any) -> Any:
+    """Hub angle as the encoder reports it: whole counts of ``count`` rad (floats or arrays)."""
+    return _math(xi).floor(xi / count + 0.5) * count
+
+
+def gauge_reading(curvature_root: Any, calibration: Any, m_per_volt: Any, noise_v: Any,
+                  adc_range_v: Any, adc_step: Any) -> Any:
+    """Strain-gauge voltage for a root curvature, plus noise (V), clipped to the ADC's range
+    and quantized to its step (floats or arrays over a batch)."""
+    volts = calibration * curvature_root / m_per_volt + noise_v
+    if isinstance(volts, np.ndarray):
+        volts = np.minimum(np.maximum(volts, -adc_range_v), adc_range_v - adc_step)
+    else:
+        volts = min(max(volts, -adc_range_v), adc_range_v - adc_step)
+    return _math(volts).floor(volts / adc_step + 0.5) * adc_step
+
+
+class FilteredDifference:
+    """ẏ ≈ first-order low-pass of (y_k − y_{k−1})/h (backward Euler of ω_c/(s+ω_c)·s).
+
+    y may be a float or an array over a batch (cutoff_hz then a float or an array)."""
+
+    def __init__(self, h: float, cutoff_hz: Any) -> None:
         wc = 2 * math.pi * cutoff_hz
         self.h = h
         self.alpha = wc * h / (1 + wc * h)
@@ -103,7 +127,7 @@ class FilteredDifference:
         self._last: float | None = None
         self._rate = 0.0
 
-    def __call__(self, y: float) -> float:
+    def __call__(self, y: Any) -> Any:
         if self._last is not None:
             raw = (y - self._last) / self.h
             self._rate += self.alpha * (raw - self._rate)
@@ -137,15 +161,14 @@ class RigSensors:
 
     def encoder(self, xi: float) -> float:
         """Hub angle as the encoder reports it (whole counts)."""
-        return math.floor(xi / self.count + 0.5) * self.count
+        return encoder_reading(xi, self.count)
 
     def gauge_volts(self, curvature_root: float) -> float:
         """Strain-gauge voltage for a root curvature, with noise, clipped and quantized."""
         c = self.config
-        volts = self.calibration * curvature_root / c.gauge_m_per_volt
-        volts += c.noise_std_v * self.rng.standard_normal()
-        volts = min(max(volts, -c.adc_range_v), c.adc_range_v - self.adc_step)
-        return math.floor(volts / self.adc_step + 0.5) * self.adc_step
+        return gauge_reading(curvature_root, self.calibration, c.gauge_m_per_volt,
+                             c.noise_std_v * self.rng.standard_normal(), c.adc_range_v,
+                             self.adc_step)
 
     def measure(self, y: Outputs) -> Measurement:
         xi = self.encoder(y.xi)

@@ -1,0 +1,47 @@
+"""The injector over a batch: each member its own dead-zone (5) and fault schedule (16).
+
+Member b's actuator is :func:`flexlink_faults.injector.make_injector` of its own config;
+here the dead-zone runs on arrays (:func:`dead_zone`, a member without one has the identity
+d = 1, rho = 0) and every member's fault law is decided for all its hold intervals before
+the run (:func:`hold_interval_states`), so a step costs a few array operations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from flexlink_common.timebase import period_to_ns
+
+from .deadzone import dead_zone
+from .injector import make_injector
+from .schedules import faulted, hold_interval_states
+
+
+class BatchInjector:
+    """u (B) -> U = D(u) -> varpi over [t_k, t_k+1), for sample k of a run of n samples."""
+
+    def __init__(self, configs: Sequence[Mapping[str, Any]], period: float, n: int) -> None:
+        injectors = [make_injector(c, period) for c in configs]  # validated as one run's
+        self.B = len(injectors)
+        period_ns = period_to_ns(period, "injector period")
+        dz = [(i.deadzone.d_r, i.deadzone.d_l, i.deadzone.rho_r, i.deadzone.rho_l)
+              if i.deadzone is not None else (1.0, 1.0, 0.0, 0.0) for i in injectors]
+        self.d_r, self.d_l, self.rho_r, self.rho_l = (np.array(v) for v in zip(*dz, strict=True))
+        states = []
+        for b, inj in enumerate(injectors):
+            try:
+                states.append(hold_interval_states(inj.schedule, n, period_ns))
+            except ValueError as e:
+                raise ValueError(f"injector {b}: {e}") from None
+        # (n, B): row k holds every member's hold interval k
+        self.active = np.stack([s[0] for s in states], axis=1)
+        self.phi = np.stack([s[1] for s in states], axis=1)
+        self.U_f = np.stack([s[2] for s in states], axis=1)
+
+    def apply(self, k: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(varpi, U, fault active) of every member for sample k's command u."""
+        U = dead_zone(u, self.d_r, self.d_l, self.rho_r, self.rho_l)
+        return faulted(U, self.phi[k], self.U_f[k]), U, self.active[k]
