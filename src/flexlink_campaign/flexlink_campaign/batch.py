@@ -123,8 +123,11 @@ class BatchResult:
 
 
 def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
-              progress: Callable[[float], None] | None = None) -> BatchResult:
-    """Simulate every scenario together (same period and duration); see the module doc."""
+              progress: Callable[[float], None] | None = None,
+              group: int | None = None) -> BatchResult:
+    """Simulate every scenario together (same period and duration); see the module doc.
+
+    ``group``: members per plant group (:class:`flexlink_sim.batch.BatchPlant`)."""
     scenarios = list(scenarios)
     if not scenarios:
         raise ValueError("run_batch needs at least one scenario")
@@ -138,7 +141,7 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
     if unknown:
         raise ValueError(f"unknown series {unknown} (known: {', '.join(SERIES)})")
     B, h = len(scenarios), s0.plant.period
-    plant = BatchPlant([sc.plant for sc in scenarios])
+    plant = BatchPlant([sc.plant for sc in scenarios], group)
     inj = BatchInjector([sc.injector for sc in scenarios], h, n)
     names = [sc.controller for sc in scenarios]
     members = {c: np.array([b for b in range(B) if names[b] == c], dtype=np.intp)

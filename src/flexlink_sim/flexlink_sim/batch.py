@@ -12,7 +12,9 @@ product (G, m, n+1) @ (G, n+1, n): one matrix product when every member has the 
 plant (G = 1), one small product per group when their parameters differ. Each group's
 product depends on its own members only, so a member's trajectory does not depend on how
 many groups share the batch (the campaign's results do not depend on its chunk size).
-Otherwise (unequal runs) every member is its own group (m = 1).
+Otherwise (unequal runs) every member is its own group (m = 1). A caller that wants its
+members' results independent of what else shares the batch gives the group size itself
+(``group``; the campaign: one history's runs), so equal plants in two histories do not merge.
 
 Only the exact ZOH integrator is batched (the FD scheme is the paper's reference, not a
 campaign's workhorse).
@@ -63,7 +65,7 @@ def _runs(configs: Sequence[PlantConfig]) -> int:
 class BatchPlant:
     """B plants advanced one control period per :meth:`advance` (see the module doc)."""
 
-    def __init__(self, configs: Sequence[PlantConfig]) -> None:
+    def __init__(self, configs: Sequence[PlantConfig], group: int | None = None) -> None:
         if not configs:
             raise ValueError("a batch needs at least one plant")
         self.configs = list(configs)
@@ -83,7 +85,15 @@ class BatchPlant:
         m0 = models[0]
         self.n = n = m0.n_state
         self.nq, self.N = m0.n_q, m0.N
-        self.m = m = _runs(self.configs)
+        if group is None:
+            m = _runs(self.configs)
+        else:
+            m = int(group)
+            if m < 1 or B % m or any(c != self.configs[g - g % m]
+                                     for g, c in enumerate(self.configs)):
+                raise ValueError(f"group = {group}: the batch of {B} must be groups of {group} "
+                                 f"consecutive members with one plant each")
+        self.m = m
         self.G = B // m
         self._PG = np.stack([_phi_gamma_t(c.link, c.n_elements, c.period)
                              for c in self.configs[::m]])  # (G, n+1, n)
