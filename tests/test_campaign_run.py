@@ -25,7 +25,8 @@ from flexlink_study.closed_loop import run as run_single
 
 SPEC = {
     "name": "t", "seed": 7, "histories": 5, "duration": 0.6,
-    "controllers": [{"controller": "pdc"}, {"controller": "bc"},
+    "controllers": [{"controller": "diftc"}, {"controller": "pdc"}, {"controller": "bc"},
+                    {"controller": "ftc"},
                     {"label": "pdc_soft", "controller": "pdc", "gains": {"k_p": 4.0}}],
     "scenario": {"faults": {"gap": [0.05, 0.2], "length": [0.05, 0.2]},
                  "plant": {"sensors": ["ideal", "rig"], "torque_limit": [1.28, 10.0]}},
@@ -68,7 +69,7 @@ def test_results_do_not_depend_on_chunks_or_workers(tmp_path, client):
     a = read_rows(parts_a.glob("*.parquet"))
     b = read_rows(parts_b.glob("*.parquet"))
     one_worker = run_chunk(parse_spec(SPEC).as_dict(), 0, 5)  # everything in one batch
-    assert a.num_rows == b.num_rows == 15 == len(one_worker)
+    assert a.num_rows == b.num_rows == 25 == len(one_worker)
     ma, mb = _metrics(a), _metrics(b)
     for k in ma:
         np.testing.assert_array_equal(ma[k], mb[k], err_msg=k)
@@ -122,9 +123,9 @@ def test_campaign_command_end_to_end(tmp_path, capsys):
     out = tmp_path / "out"
     assert cli.main([str(spec), "--out", str(out), "--workers", "2"]) == 0
     table = pq.read_table(out / "runs.parquet")
-    assert table.num_rows == 15
+    assert table.num_rows == 25
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"pdc", "bc", "pdc_soft"}
+    assert set(summary) == {"diftc", "pdc", "bc", "ftc", "pdc_soft"}
     for s in summary.values():
         v = s["total_variation_u_Nm"]
         assert v["median"] <= v["p95"] <= v["worst"]

@@ -17,12 +17,16 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
 from flexlink_control.bc import boundary_feedback
 from flexlink_control.boundary import boundary_signal, tracking_error
+from flexlink_control.diftc import diftc_advance, diftc_output
 from flexlink_control.factory import make_controller
+from flexlink_control.ftc import ftc_advance, ftc_output
+from flexlink_control.ops import ARRAY
 from flexlink_control.pdc import pd_law
 from flexlink_faults.batch import BatchInjector
 from flexlink_sim.batch import BatchPlant
@@ -33,35 +37,58 @@ SERIES = ("xi", "xi_dot", "c_l", "c_l_dot", "u", "U", "varpi", "fault_active")
 METRIC_SERIES = ("xi", "c_l", "u", "U", "varpi", "fault_active")  # what metrics read
 
 
-def stack_gains(gains: Sequence[object]) -> SimpleNamespace:
-    """The members' gains dataclasses as one namespace of arrays (a vector gain: B × 4)."""
-    out = SimpleNamespace()
-    for f in fields(gains[0]):  # type: ignore[arg-type]
-        values = [getattr(g, f.name) for g in gains]
-        if isinstance(values[0], str):
-            if len(set(values)) != 1:
-                raise ValueError(f"gain {f.name} must be the same for every member of a "
-                                 f"batch, got {sorted(set(values))}")
-            setattr(out, f.name, values[0])
+def stack(values: Sequence[Any]) -> Any:
+    """The members' coefficients (NamedTuples or gains dataclasses) as one of arrays:
+    each number field an array over the members, each tuple field a tuple of arrays."""
+    first = values[0]
+    names = first._fields if hasattr(first, "_fields") else [f.name for f in fields(first)]
+    out = {}
+    for name in names:
+        col = [getattr(v, name) for v in values]
+        if isinstance(col[0], str):
+            if len(set(col)) != 1:
+                raise ValueError(f"{name} must be the same for every member of a batch, "
+                                 f"got {sorted(set(col))}")
+            out[name] = col[0]
+        elif isinstance(col[0], tuple):
+            out[name] = tuple(np.array(c, dtype=float) for c in zip(*col, strict=True))
         else:
-            setattr(out, f.name, np.array(values, dtype=float))
-    return out
+            out[name] = np.array(col, dtype=float)
+    return first._replace(**out) if hasattr(first, "_fields") else SimpleNamespace(**out)
 
 
 class BatchLaw:
-    """One controller over its members: update(xi, xi_dot, c_l) -> (u, named signals)."""
+    """One controller over its members: update(xi, xi_dot, c_l) -> (u, named signals).
+
+    ``controllers`` are the members' own controller objects (validated, with their gains
+    and actuator range u_max); the law runs on arrays through the controllers' own step
+    functions (flexlink_control, ops.ARRAY). A sample's states advance by h right after
+    its output, which is what the single controller does at the next sample."""
 
     name = ""
 
-    def __init__(self, gains: Sequence[object], sample_period: float,
-                 xi_d: np.ndarray) -> None:
-        self.g = stack_gains(gains)
-        self.h = sample_period
+    def __init__(self, controllers: Sequence[Any], h: float, xi_d: np.ndarray) -> None:
+        self.h = h
         self.xi_d = xi_d
+        self.u_max = np.array([c.u_max for c in controllers])
+        self.setup(controllers)
+
+    def setup(self, controllers: Sequence[Any]) -> None:
+        self.g = stack([c.gains for c in controllers])
 
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         raise NotImplementedError
+
+    def limited(self, u: np.ndarray, signals: dict[str, np.ndarray]
+                ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """A static law's u limited to the actuator's range, 0 where it is not finite
+        (flexlink_control.base.ControllerBase.output, on arrays)."""
+        ok = np.isfinite(u)
+        u = np.where(ok, ARRAY.clip(u, -self.u_max, self.u_max), 0.0)
+        signals["u"] = u
+        signals["fault"] = np.where(ok, 0.0, 1.0)
+        return u, signals
 
 
 class BatchPDC(BatchLaw):
@@ -72,7 +99,7 @@ class BatchPDC(BatchLaw):
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         u = pd_law(xi_dot, tracking_error(xi, self.xi_d), self.g.k_d, self.g.k_p)
-        return u, {"u": u}
+        return self.limited(u, {"u": u})
 
 
 class BatchBC(BatchLaw):
@@ -86,10 +113,44 @@ class BatchBC(BatchLaw):
         xi_e = tracking_error(xi, self.xi_d)
         U_b = boundary_signal(xi_dot, xi_e, g.eta, g.delta)
         u = -boundary_feedback(g, U_b, xi_dot, xi_e, c_l)
-        return u, {"U_b": U_b, "u": u}
+        return self.limited(u, {"U_b": U_b, "u": u})
 
 
-LAWS: dict[str, type[BatchLaw]] = {"pdc": BatchPDC, "bc": BatchBC}
+class BatchFTC(BatchLaw):
+    """FTC (section 6) on arrays: :func:`flexlink_control.ftc.ftc_output`, ``ftc_advance``."""
+
+    name = "ftc"
+
+    def setup(self, controllers: Sequence[Any]) -> None:
+        self.c = stack([c.coeffs for c in controllers])
+        self.x = np.array([c.initial_state() for c in controllers], dtype=float)
+
+    def update(self, xi: np.ndarray, xi_dot: np.ndarray,
+               c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        u, rate, signals = ftc_output(self.c, self.xi_d, self.x, xi, xi_dot, c_l, ARRAY)
+        self.x = ftc_advance(self.c, self.x, rate, self.h, ARRAY)
+        return u, signals
+
+
+class BatchDIFTC(BatchLaw):
+    """DIFTC (19)-(24) on arrays: :func:`flexlink_control.diftc.diftc_output`,
+    ``diftc_advance``."""
+
+    name = "diftc"
+
+    def setup(self, controllers: Sequence[Any]) -> None:
+        self.c = stack([c.coeffs for c in controllers])
+        self.x = stack([c.initial_state() for c in controllers])
+
+    def update(self, xi: np.ndarray, xi_dot: np.ndarray,
+               c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        u, rates, signals = diftc_output(self.c, self.xi_d, self.x, xi, xi_dot, c_l, ARRAY)
+        self.x = diftc_advance(self.c, self.x, rates, self.h, ARRAY)
+        return u, signals
+
+
+LAWS: dict[str, type[BatchLaw]] = {"diftc": BatchDIFTC, "pdc": BatchPDC, "bc": BatchBC,
+                                   "ftc": BatchFTC}
 
 
 @dataclass
@@ -146,13 +207,18 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
     names = [sc.controller for sc in scenarios]
     members = {c: np.array([b for b in range(B) if names[b] == c], dtype=np.intp)
                for c in dict.fromkeys(names)}
-    laws = {}
+    laws, made = {}, {}
     for c, idx in members.items():
-        if c not in LAWS:
-            raise ValueError(f"controller {c!r} is not batched yet (batched: {', '.join(LAWS)})")
-        gains = [make_controller(c, scenarios[b].gains, sample_period=h,
-                                 xi_d=scenarios[b].xi_d).gains for b in idx]
-        laws[c] = LAWS[c](gains, h, np.array([scenarios[b].xi_d for b in idx]))
+        ctrls = []
+        for b in idx:  # one validated controller per distinct set of gains (its states unused)
+            sc = scenarios[b]
+            key = (c, repr(sc.gains), sc.xi_d, sc.plant.torque_limit)
+            if key not in made:
+                made[key] = make_controller(c, sc.gains, sample_period=h, xi_d=sc.xi_d,
+                                            u_max=sc.plant.torque_limit)
+            ctrls.append(made[key])
+        laws[c] = LAWS[c](ctrls, plant.period_ns / 1e9,
+                          np.array([scenarios[b].xi_d for b in idx]))
     rec = {k: np.zeros((n, B), dtype=bool if k == "fault_active" else float) for k in series}
     state: dict[str, dict[str, np.ndarray]] = {c: {} for c in members}
     u = np.zeros(B)
@@ -163,6 +229,9 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
             u_c, sig = laws[c].update(xi[idx], xi_dot[idx], c_l[idx])
             u[idx] = u_c
             st = state[c]
+            fault = sig.pop("fault")
+            if np.any(fault):  # as the single controller: no signals on a faulted sample
+                sig = {name: np.where(fault != 0.0, np.nan, v) for name, v in sig.items()}
             for name, v in sig.items():
                 if name not in st:
                     st[name] = np.zeros((n, len(idx)))
