@@ -9,7 +9,7 @@ from flexlink_control.boundary import boundary_signal, tracking_error
 from flexlink_control.gains import BcGains
 
 
-def boundary_feedback(g: BcGains, U_b: float, xi_dot: float, xi_e: float, c_l: float) -> float:
+def boundary_feedback(g: Any, U_b: Any, xi_dot: Any, xi_e: Any, c_l: Any) -> Any:
     """v = k U_b + (k1 + T) c_l + I delta xi_dot + k_xi xi_e (section 6).
 
     BC applies u = -v; FTC applies u = -omega_hat v.

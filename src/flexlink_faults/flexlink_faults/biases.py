@@ -22,7 +22,7 @@ class Bias(Protocol):
 
     def __call__(self, t: float) -> float: ...
 
-    def mean(self, a: float, b: float) -> float:
+    def mean(self, a: Any, b: Any) -> Any:
         """The average of U_f over [a, b], a < b (what a zero-order hold applies).
 
         a and b may also be numpy arrays of interval ends (the batched loop)."""
@@ -92,6 +92,7 @@ class SineBias:
         m = _math(a)
         w = 2.0 * math.pi * self.frequency_hz
         x = w * 0.5 * (b - a)
+        sinc: Any
         if m is np:
             with np.errstate(invalid="ignore", divide="ignore"):
                 sinc = np.where(x == 0.0, 1.0, np.sin(x) / x)

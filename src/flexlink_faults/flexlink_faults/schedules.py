@@ -122,7 +122,7 @@ class FaultSchedule(Protocol):
     def reset(self) -> None: ...
 
 
-Window = tuple[int, float, float, Bias]  # (onset ns, end ns or inf, phi_j, bias_j)
+Window = tuple[float, float, float, Bias]  # (onset ns, end ns or inf, phi_j, bias_j)
 
 
 class _StatelessSchedule:
@@ -376,7 +376,7 @@ def hold_interval_states(schedule: FaultSchedule | None, n: int,
                              f"(none, paper40, intervals, random), not {schedule!r}")
         end_ns = n * period_ns
         for s, e, phi_j, bias_j in schedule.windows(end_ns):
-            e_ns = int(min(e, end_ns))
+            s, e_ns = int(s), int(min(e, end_ns))
             k0, k1 = s // period_ns, min(n, -(-e_ns // period_ns))  # samples k0 .. k1 - 1
             if k0 >= k1:
                 continue

@@ -131,7 +131,7 @@ class BatchPlant:
         X, nq, N = self._Xa, self.nq, self.N
         return X[:, 0], X[:, nq], X[:, N], X[:, nq + N], 2.0 * X[:, 1] / self.dnu**2
 
-    def sample(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self) -> tuple[np.ndarray, ...]:
         """The sensor samples at t_k (ξ, ξ̇, c_l, ċ_l over B; call once per k)."""
         return self.sensors.measure(self.k, *self.outputs())
 
@@ -165,7 +165,7 @@ class BatchSensors:
         self.B = len(configs)
         self.rig = np.array([c.sensors == "rig" for c in configs])
         self.idx = np.nonzero(self.rig)[0]
-        rigs = [configs[b].rig for b in self.idx]
+        rigs = [configs[b].rig for b in self.idx.tolist()]
         h = configs[0].period
         self.seeds = [r.seed for r in rigs]
         self.noise_std = np.array([r.noise_std_v for r in rigs])
@@ -173,7 +173,8 @@ class BatchSensors:
         self.adc_range = np.array([r.adc_range_v for r in rigs])
         self.adc_step = np.array([2 * r.adc_range_v / 2**r.adc_bits for r in rigs])
         self.count = np.array([2 * math.pi / r.encoder_counts for r in rigs])
-        self.calibration = np.array([models[b].tip_per_root_curvature() for b in self.idx])
+        self.calibration = np.array([models[b].tip_per_root_curvature()
+                                     for b in self.idx.tolist()])
         cutoff = np.array([r.velocity_cutoff_hz for r in rigs])
         self._xi_rate = FilteredDifference(h, cutoff)
         self._tip_rate = FilteredDifference(h, cutoff)
