@@ -176,3 +176,19 @@ def test_bad_specs_are_refused_by_name():
     with pytest.raises(ValueError, match="labels must be unique"):
         parse_spec({"histories": 2, "controllers": [{"controller": "pdc"},
                                                      {"controller": "pdc"}]})
+
+
+def test_scheduler_option_sends_the_campaign_to_a_running_cluster(tmp_path, client):
+    import yaml
+
+    spec = tmp_path / "campaign.yaml"
+    spec.write_text(yaml.safe_dump(dict(SPEC, histories=2)))
+    out = tmp_path / "out"
+    address = client.scheduler.address
+    assert address.startswith("tcp://127.0.0.1:")
+    assert cli.main([str(spec), "--out", str(out), "--scheduler", address, "--no-bags"]) == 0
+    table = pq.read_table(out / "runs.parquet")
+    ref = run_chunk(parse_spec(dict(SPEC, histories=2)).as_dict(), 0, 2)
+    assert table.column("total_variation_u_Nm").to_pylist() == [
+        r["total_variation_u_Nm"] for r in ref]
+    assert client.status == "running"  # the cluster it was sent to is left running

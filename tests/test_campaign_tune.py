@@ -11,13 +11,15 @@ from flexlink_campaign.spec import parse_spec
 
 def test_objective_is_what_the_docs_say():
     row = {"cl_settle_time_s": 2.0, "mean_abs_xi_e_8_10s_rad": 0.1, "total_variation_u_Nm": 12.8,
-           "bounded": True}
+           "max_abs_cl_after_2s_m": 0.005, "bounded": True}
     assert tune.objective(row, math.pi / 4, 1.28) == pytest.approx(
-        0.2 + 0.1 / (math.pi / 4) + 0.01 * 12.8 / (10 * 1.28))
+        0.2 + 0.5 + 0.1 / (math.pi / 4) + 0.01 * 12.8 / (10 * 1.28))
     never = dict(row, cl_settle_time_s=math.inf)
     assert tune.objective(never, math.pi / 4, 1.28) == pytest.approx(
-        1.0 + 0.1 / (math.pi / 4) + 0.01)
-    assert tune.objective(dict(row, bounded=False), math.pi / 4, 1.28) == 12.0
+        1.0 + 0.5 + 0.1 / (math.pi / 4) + 0.01)
+    worst_bounded = dict(never, max_abs_cl_after_2s_m=0.419, mean_abs_xi_e_8_10s_rad=100.0)
+    assert tune.objective(dict(row, bounded=False), math.pi / 4, 1.28) > \
+        tune.objective(dict(worst_bounded, mean_abs_xi_e_8_10s_rad=1.0), math.pi / 4, 1.28)
 
 
 def test_gains_of_the_origin_are_the_papers():

@@ -35,6 +35,7 @@ from flexlink_study.rundata import RunData
 
 SERIES = ("xi", "xi_dot", "c_l", "c_l_dot", "u", "U", "varpi", "fault_active")
 METRIC_SERIES = ("xi", "c_l", "u", "U", "varpi", "fault_active")  # what metrics read
+METRIC_SIGNALS = ("U_d",)  # the controller signal the metrics read (DIFTC's)
 
 
 def stack(values: Sequence[Any]) -> Any:
@@ -185,10 +186,13 @@ class BatchResult:
 
 def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
               progress: Callable[[float], None] | None = None,
-              group: int | None = None) -> BatchResult:
+              group: int | None = None,
+              signals: Sequence[str] | None = None) -> BatchResult:
     """Simulate every scenario together (same period and duration); see the module doc.
 
-    ``group``: members per plant group (:class:`flexlink_sim.batch.BatchPlant`)."""
+    ``series``: the per-sample series kept; ``signals``: the controllers' signals kept
+    (None: all); ``group``: members per plant group (:class:`flexlink_sim.batch.BatchPlant`).
+    What is kept is n × B floats a name, so a campaign keeps only what its metrics read."""
     scenarios = list(scenarios)
     if not scenarios:
         raise ValueError("run_batch needs at least one scenario")
@@ -233,6 +237,8 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
             if np.any(fault):  # as the single controller: no signals on a faulted sample
                 sig = {name: np.where(fault != 0.0, np.nan, v) for name, v in sig.items()}
             for name, v in sig.items():
+                if signals is not None and name not in signals:
+                    continue
                 if name not in st:
                     st[name] = np.zeros((n, len(idx)))
                 st[name][k] = v

@@ -22,7 +22,7 @@ import numpy as np
 
 from flexlink_study.metrics import compute_metrics
 
-from .batch import METRIC_SERIES, run_batch
+from .batch import METRIC_SERIES, METRIC_SIGNALS, run_batch
 from .spec import CampaignSpec, parse_spec, scenarios_of
 
 METRICS = ("cl_settle_time_s", "max_abs_cl_after_2s_m", "abs_xi_e_5s_rad", "abs_xi_e_10s_rad",
@@ -50,7 +50,7 @@ def rows_of(scenarios: list, group: int, first_run: int, first_history: int,
             labels: list[str]) -> list[dict[str, Any]]:
     """Simulate ``scenarios`` as one batch (plant groups of ``group``) and reduce each run
     to its row: metrics, torque counts and its full scenario."""
-    res = run_batch(scenarios, series=METRIC_SERIES, group=group)
+    res = run_batch(scenarios, series=METRIC_SERIES, group=group, signals=METRIC_SIGNALS)
     rows = []
     for b, sc in enumerate(scenarios):
         row = {"run": first_run + b, "history": first_history + b // group,

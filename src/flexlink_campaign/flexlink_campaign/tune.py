@@ -8,9 +8,12 @@ The objective of a gain set, averaged over the training histories (each run 10 s
 rig's torque limit in the loop: the plant clips at ``torque_limit`` and the controller
 limits u to it)::
 
-    J = t_settle / T + e_track / ξ_d + 0.01 · TV(u) / (T · τ_max) + 10 · [unbounded]
+    J = t_settle / T + c_max / 1 cm + e_track / ξ_d + 0.01 · TV(u) / (T · τ_max)
+        (1000 for a run that diverged)
 
-t_settle: time after which |c_l| < 1 mm (T if never): the tip vibration's settling;
+t_settle: time after which |c_l| < 1 mm (T if never) and c_max: max |c_l| after 2 s: the
+tip vibration's settling and what is left of it (with faults recurring to the end, the
+1 mm band is seldom reached, so the size of what is left is the term that discriminates);
 e_track: mean |ξ_e| over 8–10 s; TV(u): total variation of u (N·m): the torque's effort
 and chatter; T = 10 s the run, ξ_d the reference, τ_max the torque limit. All are the
 study's metrics (flexlink_study.metrics).
@@ -51,6 +54,8 @@ TUNED: dict[str, tuple[str, ...]] = {
 }
 BOUND = 2.0  # |log10(gain / paper's)| <= 2
 RIG_TORQUE = 1.28  # N m: the SRV02 at 10 V
+VIBRATION_SCALE_M = 0.01  # 1 cm of tip deflection left after 2 s weighs as much as T of settling
+UNBOUNDED_J = 1000.0  # a run that diverged (|xi| >= 100 rad or |c_l| >= l): worse than any other
 DURATION = 10.0
 DEFAULT_CAMPAIGN: dict[str, Any] = {
     "name": "tune", "histories": 1, "duration": DURATION,
@@ -80,11 +85,14 @@ def objective(row: Mapping[str, Any], xi_d: float, torque_limit: float) -> float
     """J of one run (see the module doc)."""
     settle = row["cl_settle_time_s"]
     settle = DURATION if not math.isfinite(settle) else settle
+    c_max = row["max_abs_cl_after_2s_m"]
     track = row["mean_abs_xi_e_8_10s_rad"]
     tv = row["total_variation_u_Nm"]
-    if not (row["bounded"] and math.isfinite(track) and math.isfinite(tv)):
-        return 10.0 + 2.0
-    return (settle / DURATION + track / xi_d + 0.01 * tv / (DURATION * torque_limit))
+    if not (row["bounded"] and math.isfinite(track) and math.isfinite(tv)
+            and math.isfinite(c_max)):
+        return UNBOUNDED_J
+    return (settle / DURATION + c_max / VIBRATION_SCALE_M + track / xi_d
+            + 0.01 * tv / (DURATION * torque_limit))
 
 
 class Evaluator:
@@ -174,6 +182,7 @@ def _point(controller: str, x: list, J: float, rows: list[dict], tag: str) -> di
               for r in rows]
     return {"tag": tag, "x": [float(v) for v in x], "J": J,
             "settle_s": float(np.mean(settle)),
+            "cl_max_m": float(np.mean([r["max_abs_cl_after_2s_m"] for r in rows])),
             "track_rad": float(np.mean([r["mean_abs_xi_e_8_10s_rad"] for r in rows])),
             "tv_u_Nm": float(np.mean([r["total_variation_u_Nm"] for r in rows]))}
 
@@ -330,8 +339,8 @@ def tune(spec: CampaignSpec, controllers: Sequence[str], generations: int, popsi
                                             xi_d=spec.xi_d))
                         for g in (results[c]["paper_gains"], results[c]["gains"]))
     comparison_figure(pair, figs / "tuned_vs_paper.png")
-    doc = {"objective": "J = t_settle/T + e_track/xi_d + 0.01 TV(u)/(T tau_max) + "
-                        "10 [unbounded]",
+    doc = {"objective": "J = t_settle/T + max|c_l|(t>2s)/1cm + e_track/xi_d + "
+                        "0.01 TV(u)/(T tau_max); 1000 if unbounded",
            "torque_limit": torque_limit, "generations": generations, "popsize": popsize,
            "train_histories": n_train, "test_histories": n_test, "seed": seed,
            "runs_simulated": ev.runs,
