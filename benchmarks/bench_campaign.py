@@ -39,7 +39,7 @@ for pkg in ("flexlink_common", "flexlink_sim", "flexlink_control", "flexlink_fau
 import yaml  # noqa: E402
 
 from flexlink_campaign import cli  # noqa: E402
-from flexlink_campaign.batch import METRIC_SERIES, run_batch  # noqa: E402
+from flexlink_campaign.batch import METRIC_SERIES, METRIC_SIGNALS, run_batch  # noqa: E402
 from flexlink_campaign.runner import close_client, execute, make_client  # noqa: E402
 from flexlink_campaign.spec import parse_spec, scenarios_of  # noqa: E402
 from flexlink_study.closed_loop import Scenario, run  # noqa: E402
@@ -56,12 +56,21 @@ def spec_doc(histories, seconds, controllers, fraction, name):
             "worst": {"n": 1, "metric": "max_abs_cl_after_2s_m"}, "chunk": 16}
 
 
+def timed(fn):
+    """(wall s, CPU s of this process) of fn(): on a shared machine the CPU time says what
+    one free core would do, the wall time what this one did."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
 def batched(B, seconds, fraction):
     spec = parse_spec(spec_doc(B, seconds, ["diftc"], fraction, "bench"))
     scenarios = scenarios_of(spec, 0, B)
-    t0 = time.perf_counter()
-    run_batch(scenarios, series=METRIC_SERIES, group=1 if fraction else None)
-    return B * seconds / (time.perf_counter() - t0)
+    wall, cpu = timed(lambda: run_batch(scenarios, series=METRIC_SERIES,
+                                        group=1 if fraction else None,
+                                        signals=METRIC_SIGNALS))
+    return B * seconds / wall, B * seconds / cpu
 
 
 def main():
@@ -73,26 +82,33 @@ def main():
     ap.add_argument("--out", type=Path, default=Path("/tmp/bench_campaign"))
     a = ap.parse_args()
     out = {"load_before": load(), "cpus": os.cpu_count()}
-    t0 = time.perf_counter()
-    run(Scenario(controller="diftc", duration=a.seconds))
-    out["single_sim_s_per_wall_s"] = a.seconds / (time.perf_counter() - t0)
-    print(f"  single      {out['single_sim_s_per_wall_s']:8.1f} sim s / wall s", file=sys.stderr)
+    wall, cpu = timed(lambda: run(Scenario(controller="diftc", duration=a.seconds)))
+    out["single_sim_s_per_wall_s"] = a.seconds / wall
+    out["single_sim_s_per_cpu_s"] = a.seconds / cpu
+    print(f"  single      {out['single_sim_s_per_wall_s']:8.1f} sim s / wall s "
+          f"({out['single_sim_s_per_cpu_s']:.1f} per CPU s)", file=sys.stderr)
     out["batch_size"] = a.batch
-    out["batched_sim_s_per_wall_s"] = batched(a.batch, a.seconds, 0.0)
-    print(f"  batched     {out['batched_sim_s_per_wall_s']:8.1f} (B = {a.batch}, shared plant)",
-          file=sys.stderr)
-    out["batched_stacked_sim_s_per_wall_s"] = batched(a.batch, a.seconds, 0.1)
+    out["batched_sim_s_per_wall_s"], out["batched_sim_s_per_cpu_s"] = batched(
+        a.batch, a.seconds, 0.0)
+    print(f"  batched     {out['batched_sim_s_per_wall_s']:8.1f} (B = {a.batch}, shared plant; "
+          f"{out['batched_sim_s_per_cpu_s']:.1f} per CPU s)", file=sys.stderr)
+    out["batched_stacked_sim_s_per_wall_s"], out["batched_stacked_sim_s_per_cpu_s"] = batched(
+        a.batch, a.seconds, 0.1)
     print(f"  stacked     {out['batched_stacked_sim_s_per_wall_s']:8.1f} (B = {a.batch}, "
-          "a plant each)", file=sys.stderr)
+          f"a plant each; {out['batched_stacked_sim_s_per_cpu_s']:.1f} per CPU s)",
+          file=sys.stderr)
 
     client = make_client(None, a.workers)
     try:
         spec = parse_spec(spec_doc(a.batch * a.workers, a.seconds, ["diftc"], 0.1, "cluster"))
         parts = a.out / "cluster_parts"
         shutil.rmtree(parts, ignore_errors=True)
+        cpu0 = sum(client.run(time.process_time).values())
         t0 = time.perf_counter()
         execute(spec, parts, client, chunk=a.batch // 2)
         out["cluster_sim_s_per_wall_s"] = spec.n_runs * a.seconds / (time.perf_counter() - t0)
+        cpu = sum(client.run(time.process_time).values()) - cpu0
+        out["cluster_sim_s_per_worker_cpu_s"] = spec.n_runs * a.seconds / cpu
         out["cluster_workers"] = a.workers
     finally:
         close_client(client, own_cluster=True)

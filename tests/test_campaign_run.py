@@ -192,3 +192,22 @@ def test_scheduler_option_sends_the_campaign_to_a_running_cluster(tmp_path, clie
     assert table.column("total_variation_u_Nm").to_pylist() == [
         r["total_variation_u_Nm"] for r in ref]
     assert client.status == "running"  # the cluster it was sent to is left running
+
+
+def test_installed_executables_refuse_a_bad_spec_in_one_line(tmp_path):
+    import shutil
+    import subprocess
+
+    exe = shutil.which("campaign")
+    assert exe is not None and "flexlink_campaign" in exe, "run . scripts/env.sh"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("histories: 3\nscenario: {plant: {fraction: 2.0}}\n")
+    p = subprocess.run([exe, str(bad), "--out", str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [
+        "campaign: plant.fraction must be in [0, 1), got 2.0"]
+    assert not (tmp_path / "o").exists()  # nothing written for a refused spec
+    p = subprocess.run([shutil.which("tune"), "--generations", "0"], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and "--generations must be >= 1" in p.stderr

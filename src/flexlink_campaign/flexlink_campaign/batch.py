@@ -234,7 +234,7 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
             u[idx] = u_c
             st = state[c]
             fault = sig.pop("fault")
-            if np.any(fault):  # as the single controller: no signals on a faulted sample
+            if fault.any():  # as the single controller: no signals on a faulted sample
                 sig = {name: np.where(fault != 0.0, np.nan, v) for name, v in sig.items()}
             for name, v in sig.items():
                 if signals is not None and name not in signals:

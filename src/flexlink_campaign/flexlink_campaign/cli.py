@@ -39,7 +39,8 @@ def _run(a: argparse.Namespace) -> int:
     try:
         spec = load_spec(a.spec)
     except (OSError, ValueError) as e:
-        print(f"campaign: {e}", file=sys.stderr)
+        msg = str(e)
+        print(msg if msg.startswith("campaign") else f"campaign: {msg}", file=sys.stderr)
         return 2
     out: Path = a.out
     if a.fresh and out.exists():
