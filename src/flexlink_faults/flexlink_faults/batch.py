@@ -24,22 +24,27 @@ class BatchInjector:
     """u (B) -> U = D(u) -> varpi over [t_k, t_k+1), for sample k of a run of n samples."""
 
     def __init__(self, configs: Sequence[Mapping[str, Any]], period: float, n: int) -> None:
-        injectors = [make_injector(c, period) for c in configs]  # validated as one run's
+        # validated as one run's; members with one config (a campaign's history under each
+        # controller) share its injector and its fault states
+        keys = [repr(sorted(c.items())) if isinstance(c, Mapping) else repr(c) for c in configs]
+        unique = {k: i for i, k in reversed(list(enumerate(keys)))}
+        made = {k: make_injector(configs[i], period) for k, i in unique.items()}
+        injectors = [made[k] for k in keys]
         self.B = len(injectors)
         period_ns = period_to_ns(period, "injector period")
         dz = [(i.deadzone.d_r, i.deadzone.d_l, i.deadzone.rho_r, i.deadzone.rho_l)
               if i.deadzone is not None else (1.0, 1.0, 0.0, 0.0) for i in injectors]
         self.d_r, self.d_l, self.rho_r, self.rho_l = (np.array(v) for v in zip(*dz, strict=True))
-        states = []
-        for b, inj in enumerate(injectors):
+        decided = {}
+        for k, i in unique.items():
             try:
-                states.append(hold_interval_states(inj.schedule, n, period_ns))
+                decided[k] = hold_interval_states(made[k].schedule, n, period_ns)
             except ValueError as e:
-                raise ValueError(f"injector {b}: {e}") from None
-        # (n, B): row k holds every member's hold interval k
-        self.active = np.stack([s[0] for s in states], axis=1)
-        self.phi = np.stack([s[1] for s in states], axis=1)
-        self.U_f = np.stack([s[2] for s in states], axis=1)
+                raise ValueError(f"injector {i}: {e}") from None
+        # (n, B): row k holds every member's hold interval k (one transposing copy each)
+        self.active, self.phi, self.U_f = (
+            np.ascontiguousarray(np.array([decided[key][j] for key in keys]).T)
+            for j in range(3))
 
     def apply(self, k: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(varpi, U, fault active) of every member for sample k's command u."""
