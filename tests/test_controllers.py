@@ -331,6 +331,8 @@ def test_huge_finite_sample_gives_zero_and_a_counted_fault(name, value):
     assert math.isfinite(again.u) and not again.fault and math.isfinite(before.u)
     if name in ("diftc", "ftc") and value != 1e100:  # squares overflow: a counted fault
         assert c.faults >= 1
+
+
 def test_diftc_U_d_equals_the_value_worked_by_hand():
     """(19) at S with the paper's gains, worked on paper (not with this code):
     xi_e = 0.3 - pi/4 = -0.485398; U_b = 0.2 + 0.05 xi_e = 0.175730;

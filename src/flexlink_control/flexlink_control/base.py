@@ -60,7 +60,11 @@ class Controller(Protocol):
     held: int
     faults: int
 
+    max_gap: float
+
     def update(self, s: Sample, late: bool = False) -> ControlOutput: ...
+
+    def check_sample(self, s: Sample) -> None: ...
 
     def reset(self) -> None: ...
 
