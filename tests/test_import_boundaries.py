@@ -26,7 +26,10 @@ ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "rosgraph_msgs", "std_sr
 ROS_SIDE_PACKAGES = {"flexlink_bringup", "flexlink_record"}
 ROS_SIDE_MODULES = {"flexlink_common.node_main", "flexlink_common.params", "flexlink_common.qos",
                     "flexlink_common.relay", "flexlink_common.topics",
-                    "flexlink_common.counted_log"}
+                    "flexlink_common.counted_log",
+                    # the campaign's bag writer and the command that hands it to the (pure)
+                    # campaign libraries: a campaign's worst runs are written as bags
+                    "flexlink_campaign.bags", "flexlink_campaign.cli"}
 
 
 def modules() -> dict[str, Path]:

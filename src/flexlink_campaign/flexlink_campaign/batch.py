@@ -207,7 +207,8 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
         raise ValueError(f"unknown series {unknown} (known: {', '.join(SERIES)})")
     B, h = len(scenarios), s0.plant.period
     plant = BatchPlant([sc.plant for sc in scenarios], group)
-    inj = BatchInjector([sc.injector for sc in scenarios], h, n)
+    inj = BatchInjector([sc.injector for sc in scenarios], h, n,
+                        [sc.plant.torque_limit for sc in scenarios])
     names = [sc.controller for sc in scenarios]
     members = {c: np.array([b for b in range(B) if names[b] == c], dtype=np.intp)
                for c in dict.fromkeys(names)}

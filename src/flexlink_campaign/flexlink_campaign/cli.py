@@ -4,8 +4,10 @@
                        [--chunk N] [--no-bags] [--fresh]
     campaign rerun ROW [--out results/campaign] [--bag PATH]
 
-The first form runs the campaign on Dask distributed (a LocalCluster with one worker a core,
-or the running cluster at --scheduler, whose workers must have flexlink installed), writing
+This command is ROS-side (it writes bags, through flexlink_campaign.bags); the libraries it
+drives are not. The first form runs the campaign on Dask distributed (a LocalCluster with
+one worker a core, or the running cluster at --scheduler, whose workers must have flexlink
+installed), writing
 per-chunk Parquet parts under OUT/parts/ as chunks finish, then OUT/runs.parquet,
 summary.{md,json}, figures/ and the worst runs' bags under worst/. Run it again into the
 same OUT and it resumes: only histories no part holds are run. The second form simulates
@@ -23,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+from .bags import write_run_bag
 from .runner import (
     METRICS,
     Progress,
@@ -72,7 +75,7 @@ def _run(a: argparse.Namespace) -> int:
         from .results import write_outputs
 
         table = read_rows(parts.glob("histories-*.parquet"))
-        write_outputs(table, spec, out, client, bags=not a.no_bags)
+        write_outputs(table, spec, out, client, bags=None if a.no_bags else write_run_bag)
     finally:
         close_client(client, own_cluster=not a.scheduler)
     print((out / "summary.md").read_text())
@@ -119,11 +122,10 @@ def _rerun(a: argparse.Namespace) -> int:
         print(f"  {m:<36} {row[m]!r:>24}" + (f"  again {differ[m][1]!r}" if m in differ
                                               else "  identical"))
     if a.bag is not None:
-        from flexlink_record.offline_bag import write_offline_bag
         from flexlink_study.closed_loop import run as run_single
 
         run = run_single(scenario_from_description(json.loads(row["scenario"])))
-        write_offline_bag(run, a.bag)
+        write_run_bag(run, a.bag, a.row)
         print(f"  wrote {a.bag} (the single loop's run, with deflection profiles)",
               file=sys.stderr)
     print("IDENTICAL" if not differ else "DIFFERENT")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -146,11 +147,14 @@ def trajectories_figure(runs: list[RunData], title: str, path: Path) -> Path:
     return path
 
 
-def worst_run(row: dict[str, Any], bag: str | None) -> tuple[RunData, float]:
-    """A row's run again by the single loop (with profiles), its bag written to ``bag``;
-    returns the run and the largest |difference| of a metric to the row's (a Dask task)."""
-    from flexlink_record.offline_bag import write_offline_bag
+BagWriter = Callable[[RunData, str, int], None]  # (run, path, campaign run): bags.write_run_bag
 
+
+def worst_run(row: dict[str, Any], bag: str | None,
+              writer: BagWriter | None = None) -> tuple[RunData, float]:
+    """A row's run again by the single loop (with profiles), written by ``writer`` to
+    ``bag``; returns the run and the largest |difference| of a metric to the row's (a Dask
+    task)."""
     run = run_single(scenario_from_description(json.loads(row["scenario"])))
     again = metric_row(run)
     diff = 0.0
@@ -158,17 +162,16 @@ def worst_run(row: dict[str, Any], bag: str | None) -> tuple[RunData, float]:
         a, b = float(row[m]), float(again[m])
         if not (a == b or (math.isnan(a) and math.isnan(b))):
             diff = max(diff, abs(a - b))
-    if bag is not None:
-        write_offline_bag(run, bag, controller_parameters={
-            "controller": run.controller, "xi_d": float(run.xi_d[0]),
-            "campaign_run": int(row["run"])})
+    if bag is not None and writer is not None:
+        writer(run, bag, int(row["run"]))
     return run, diff
 
 
 def write_outputs(table: Any, spec: CampaignSpec, out: Path, client: Any = None,
-                  bags: bool = True) -> dict:
-    """runs.parquet, summary.{json,md}, figures/, worst/ (bags) under ``out``; the worst
-    runs are simulated again (and their bags written) on ``client``'s cluster if given."""
+                  bags: BagWriter | None = None) -> dict:
+    """runs.parquet, summary.{json,md}, figures/, worst/ under ``out``; the worst runs are
+    simulated again (and written as bags by ``bags``, e.g. bags.write_run_bag) on
+    ``client``'s cluster if given."""
     import pyarrow.parquet as pq
 
     out.mkdir(parents=True, exist_ok=True)
@@ -187,13 +190,14 @@ def write_outputs(table: Any, spec: CampaignSpec, out: Path, client: Any = None,
     for label, rows in worst_rows(table, metric, n).items():
         for i in rows:
             row = table.slice(i, 1).to_pylist()[0]
-            bag = str(wdir / f"{label}-run{row['run']:06d}") if bags else None
+            bag = str(wdir / f"{label}-run{row['run']:06d}") if bags is not None else None
             jobs.append((label, row, bag))
     if client is not None:
-        futures = [client.submit(worst_run, row, bag, pure=False) for _, row, bag in jobs]
+        futures = [client.submit(worst_run, row, bag, bags, pure=False)
+                   for _, row, bag in jobs]
         done = client.gather(futures)
     else:
-        done = [worst_run(row, bag) for _, row, bag in jobs]
+        done = [worst_run(row, bag, bags) for _, row, bag in jobs]
     by_label: dict[str, list[RunData]] = {}
     for (label, row, bag), (run, diff) in zip(jobs, done, strict=True):
         entry: dict[str, Any] = {"run": int(row["run"]), metric: float(row[metric]),

@@ -14,21 +14,29 @@ from typing import Any
 import numpy as np
 
 from flexlink_common.timebase import period_to_ns
+from flexlink_sim.plant import sanitize_torques
 
 from .deadzone import dead_zone
-from .injector import make_injector
+from .injector import TORQUE_LIMIT, make_injector
 from .schedules import faulted, hold_interval_states
 
 
 class BatchInjector:
-    """u (B) -> U = D(u) -> varpi over [t_k, t_k+1), for sample k of a run of n samples."""
+    """u (B) -> U = D(u) -> varpi over [t_k, t_k+1), for sample k of a run of n samples.
 
-    def __init__(self, configs: Sequence[Mapping[str, Any]], period: float, n: int) -> None:
+    ``limits``: each member's actuator range (N m; default the plant's): u and varpi are
+    brought inside it as :meth:`Injector.apply` does (non-finite -> 0, beyond -> clipped)."""
+
+    def __init__(self, configs: Sequence[Mapping[str, Any]], period: float, n: int,
+                 limits: Sequence[float] | None = None) -> None:
+        limits = [TORQUE_LIMIT] * len(configs) if limits is None else list(limits)
         # validated as one run's; members with one config (a campaign's history under each
         # controller) share its injector and its fault states
-        keys = [repr(sorted(c.items())) if isinstance(c, Mapping) else repr(c) for c in configs]
+        keys = [repr((sorted(c.items()) if isinstance(c, Mapping) else c, lim))
+                for c, lim in zip(configs, limits, strict=True)]
         unique = {k: i for i, k in reversed(list(enumerate(keys)))}
-        made = {k: make_injector(configs[i], period) for k, i in unique.items()}
+        made = {k: make_injector(configs[i], period, limits[i]) for k, i in unique.items()}
+        self.limit = np.array([made[k].limit for k in keys])
         injectors = [made[k] for k in keys]
         self.B = len(injectors)
         period_ns = period_to_ns(period, "injector period")
@@ -48,5 +56,7 @@ class BatchInjector:
 
     def apply(self, k: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(varpi, U, fault active) of every member for sample k's command u."""
+        u = sanitize_torques(u, self.limit)[0]
         U = dead_zone(u, self.d_r, self.d_l, self.rho_r, self.rho_l)
-        return faulted(U, self.phi[k], self.U_f[k]), U, self.active[k]
+        varpi = sanitize_torques(faulted(U, self.phi[k], self.U_f[k]), self.limit)[0]
+        return varpi, U, self.active[k]
