@@ -250,29 +250,33 @@ def claims(held: Mapping[str, Mapping[str, Any]], which: str) -> list[dict[str, 
 
 
 def tradeoff_figure(results: Mapping[str, Mapping[str, Any]], path: Path) -> Path:
-    """Every evaluated gain set: mean settle time (vibration) against mean tracking error."""
+    """Every evaluated gain set: the vibration left after 2 s against the tracking error."""
+    from matplotlib.colors import LogNorm
+
     from .results import _plt
 
     plt = _plt()
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4), squeeze=False)
     for ax, (c, r) in zip(axes[0], results.items(), strict=True):
         pts = r["evaluated"]
-        s = np.array([p["settle_s"] for p in pts])
+        s = 1e3 * np.array([p["cl_max_m"] for p in pts])
         e = np.array([p["track_rad"] for p in pts])
         J = np.array([p["J"] for p in pts])
-        sc = ax.scatter(e, s, c=J, s=10, cmap="viridis_r")
+        sc = ax.scatter(e, s, c=J, s=10, cmap="viridis_r", norm=LogNorm())
         ax.scatter(e[:1], s[:1], marker="s", s=60, facecolors="none", edgecolors="red",
                    label="paper's gains")
         i = int(np.argmin(J))
         ax.scatter(e[i:i + 1], s[i:i + 1], marker="*", s=120, color="black", label="tuned")
         ax.set_xscale("log")
+        ax.set_yscale("log")
         ax.set_xlabel("mean |ξ_e| over 8–10 s (rad)")
-        ax.set_ylabel("time to |c_l| < 1 mm (s)")
+        ax.set_ylabel("max |c_l| after 2 s (mm)")
         ax.set_title(c)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.colorbar(sc, ax=ax, label="J")
-    fig.suptitle("Vibration against tracking, every gain set CMA-ES tried (training mean)")
+    fig.suptitle("Vibration against tracking: every gain set CMA-ES tried (training means; "
+                 "colour: J)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
