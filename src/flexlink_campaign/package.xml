@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>flexlink_campaign</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Fault campaigns: the batched closed loop, campaigns on Dask distributed, CMA-ES gain design.</description>
   <maintainer email="dev@flexlink.invalid">flexlink developers</maintainer>
   <license>Apache-2.0</license>
