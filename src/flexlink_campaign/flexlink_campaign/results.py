@@ -34,6 +34,15 @@ def _plt() -> Any:
     return plt
 
 
+def save_figure(fig: Any, title: str, path: Path) -> Path:
+    """Title, lay out, write as PNG and close a figure."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    _plt().close(fig)
+    return path
+
+
 def column(table: Any, name: str) -> np.ndarray:
     return np.asarray(table.column(name).to_numpy(zero_copy_only=False))
 
@@ -103,12 +112,8 @@ def distribution_figure(table: Any, spec: CampaignSpec, path: Path) -> Path:
         if m != "cl_settle_time_s" and all(len(d) and np.all(d > 0) for d in data):
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Campaign {spec.name}: {spec.histories} histories per controller "
-                 "(boxes: quartiles; whiskers: 5–95 %; never settled = duration)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, f"Campaign {spec.name}: {spec.histories} histories per controller "
+                       "(boxes: quartiles; whiskers: 5–95 %; never settled = duration)", path)
 
 
 def worst_rows(table: Any, metric: str, n: int) -> dict[str, list[int]]:
@@ -140,11 +145,7 @@ def trajectories_figure(runs: list[RunData], title: str, path: Path) -> Path:
     axes[0].legend(fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, title, path)
 
 
 BagWriter = Callable[[RunData, str, int], None]  # (run, path, campaign run): bags.write_run_bag

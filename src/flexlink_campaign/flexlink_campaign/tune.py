@@ -253,7 +253,7 @@ def tradeoff_figure(results: Mapping[str, Mapping[str, Any]], path: Path) -> Pat
     """Every evaluated gain set: the vibration left after 2 s against the tracking error."""
     from matplotlib.colors import LogNorm
 
-    from .results import _plt
+    from .results import _plt, save_figure
 
     plt = _plt()
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4), squeeze=False)
@@ -275,17 +275,13 @@ def tradeoff_figure(results: Mapping[str, Mapping[str, Any]], path: Path) -> Pat
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.colorbar(sc, ax=ax, label="J")
-    fig.suptitle("Vibration against tracking: every gain set CMA-ES tried (training means; "
-                 "colour: J)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, "Vibration against tracking: every gain set CMA-ES tried "
+                       "(training means; colour: J)", path)
 
 
 def comparison_figure(runs: Mapping[str, tuple], path: Path) -> Path:
     """Paper's against tuned gains on one held-out history: c_l, ξ and ϖ per controller."""
-    from .results import _plt
+    from .results import _plt, save_figure
 
     plt = _plt()
     fig, axes = plt.subplots(3, len(runs), figsize=(4.2 * len(runs), 7.5), sharex=True,
@@ -305,12 +301,8 @@ def comparison_figure(runs: Mapping[str, tuple], path: Path) -> Path:
         ax.set_xlabel("t (s)")
     for ax in axes.flat:
         ax.grid(alpha=0.3)
-    fig.suptitle("Tuned against the paper's gains, one held-out fault history, torque limit "
-                 "in the loop")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, "Tuned against the paper's gains, one held-out fault history, "
+                       "torque limit in the loop", path)
 
 
 def tune(spec: CampaignSpec, controllers: Sequence[str], generations: int, popsize: int,
