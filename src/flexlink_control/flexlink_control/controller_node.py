@@ -85,10 +85,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, tp.TORQUE_COMMAND, CONTROL_QOS)
         self.pub_state = self.create_publisher(JointState, tp.CONTROLLER_STATE, CONTROL_QOS)
         self.sub: Any = None
+        self.abort_code = 0  # node_main ends the process with it (a second writer)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if in_loop:
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
+        steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
             "waiting for a torque_command subscriber")
