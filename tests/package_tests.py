@@ -13,7 +13,8 @@ import re
 from pathlib import Path
 
 ORDER = ("flexlink_common", "flexlink_sim", "flexlink_faults", "flexlink_control",
-         "flexlink_study", "flexlink_record", "flexlink_hardware", "flexlink_bringup")
+         "flexlink_study", "flexlink_record", "flexlink_hardware", "flexlink_campaign",
+         "flexlink_bringup")
 """Every package, each after the packages it depends on (test_packaging checks it)."""
 
 _NAME = re.compile(r"\b(" + "|".join(ORDER) + r")\b")

@@ -18,6 +18,12 @@
   <exec_depend>flexlink_control</exec_depend>
   <exec_depend>flexlink_study</exec_depend>
   <exec_depend>flexlink_record</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-dask</exec_depend>
+  <exec_depend>python3-cma</exec_depend>
+  <!-- no rosdep key, from PyPI (requirements.txt): pyarrow (Parquet), dask's distributed -->
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+  <build_depend>flexlink_common</build_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -25,6 +25,7 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg)
     maintainer="flexlink developers",
     maintainer_email="dev@flexlink.invalid",
     description=(
