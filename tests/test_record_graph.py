@@ -91,7 +91,12 @@ def test_lockstep_recorded_run_is_the_offline_study(tmp_path):
 
     with AnyReader([bag]) as r:
         conns = [c for c in r.connections if c.topic == "/flexlink/joint_states"]
-        xi = [r.deserialize(raw, c.msgtype).position[0] for c, _, raw in r.messages(conns)]
+        by_stamp = {}  # a sample the lockstep plant re-sent (no answer yet) is in it twice
+        for c, _, raw in r.messages(conns):
+            msg = r.deserialize(raw, c.msgtype)
+            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            assert by_stamp.setdefault(t_ns, msg.position[0]) == msg.position[0]
+    xi = [by_stamp[k] for k in sorted(by_stamp)]
     assert np.array_equal(np.array(xi), rec.xi)
     m_rec, m_off = compute_metrics(rec), compute_metrics(off)
     assert m_rec.keys() == m_off.keys()

@@ -36,9 +36,9 @@ LOOP_INPUT_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
-DISPLAY_QOS = QoSProfile(
+DISPLAY_QOS = QoSProfile(  # deep as the loop's: a lockstep run outpaces a reader of depth 10
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=CONTROL_DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
