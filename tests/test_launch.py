@@ -49,16 +49,23 @@ def test_launch_starts_the_command_lines_the_runner_starts(monkeypatch, tmp_path
 
 
 def test_launch_recording_holds_every_sample(monkeypatch, tmp_path):
-    """Issue 10.1: the plant waits for the recorder (min_subscribers 2), as in run_graph."""
+    """Issue 10.1: every node waits for the recorder (the plant's min_subscribers 2, each
+    node's observers 1), as in run_graph, so the bag holds every message of every topic."""
     bag = tmp_path / "run.mcap"
     code, out, service = launch(monkeypatch, mode="lockstep", duration="0.5",
                                 record=str(bag))
     assert code == 0, out
     b = BagReader(bag)
     assert b.finalized  # the recorder was stopped cleanly and closed the bag
-    assert b.topics["/flexlink/joint_states"].message_count == 501
-    plant = next(c for c in service.started if c[0].endswith("/plant"))
-    assert "min_subscribers:=2" in plant
+    counts = {t: b.topics[f"/flexlink/{t}"].message_count for t in (
+        "joint_states", "torque_command", "torque_applied", "controller_state",
+        "fault_state", "deflection_profile", "link_shape")}
+    assert counts == {"joint_states": 501, "torque_command": 501, "torque_applied": 501,
+                      "controller_state": 501, "fault_state": 501, "deflection_profile": 51,
+                      "link_shape": 26}, counts
+    started = {c[0].rsplit("/", 1)[-1]: c for c in service.started}
+    assert "min_subscribers:=2" in started["plant"]
+    assert all("observers:=1" in started[n] for n in ("plant", "controller", "injector"))
 
 
 def test_launch_ends_when_the_plant_ends(monkeypatch):

@@ -215,8 +215,8 @@ def watched_run(request, tmp_path_factory):
             recorder = NodeProcess("flexlink_record", "recorder", ["--output", str(bag)],
                                    domain, tmp)
             assert recorder.wait_for_output("ready", 60), recorder.output()
-            # the plant waits for the controller, the recorder and the live node
-            extra = ["--param", "plant:min_subscribers:=3"]
+            # every node waits for the recorder (an observer outside the run) and the live node
+            extra = ["--observers", "1"]
         graph = subprocess.Popen(
             [str(executable("flexlink_bringup", "run_graph")), "--mode", "lockstep",
              "--duration", "2", "--live", "127.0.0.1:0", "--live-wait", *extra,

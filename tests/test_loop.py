@@ -89,19 +89,17 @@ def test_a_bag_of_the_loop_is_a_bag_of_the_three_process_graph(tmp_path):
             try:
                 assert rec.wait_for_output("ready", 60), rec.output()
                 if layout == "in_process":
+                    # the recorder is an observer: every topic waits for it
                     main = start_loop(domain, d, "--mode", "lockstep", "--duration", "0.3",
-                                      "--min-subscribers", "2")
+                                      "--observers", "1")
                     procs.append(main)
                 else:
-                    procs += [start_node("injector", domain, d),
-                              start_node("controller", domain, d)]
-                    # the plant waits only for joint_states' readers: let the recorder see
-                    # the relays' publishers first (a 0.3 s lockstep run is over in ~50 ms)
-                    for topic in ("torque_command", "torque_applied", "controller_state",
-                                  "fault_state"):
-                        assert rec.wait_for_output(f"{tp.NAMESPACE}/{topic}: 1 publisher "
-                                                   "matched", 60), rec.output()
-                    main = start_node("plant", domain, d, duration=0.3, min_subscribers=2)
+                    # each node waits for the recorder on its outputs (a 0.3 s lockstep run
+                    # is over in ~50 ms: without the wait the bag missed its start)
+                    procs += [start_node("injector", domain, d, observers=1),
+                              start_node("controller", domain, d, observers=1)]
+                    main = start_node("plant", domain, d, duration=0.3, min_subscribers=2,
+                                      observers=1)
                     procs.append(main)
                 finish(main)
                 for p in procs[1:-1]:

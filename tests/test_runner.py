@@ -188,3 +188,30 @@ def test_driver_takes_the_plants_seat_with_the_fake_card(tmp_path):
                                         "--composed"]):
         with pytest.raises(SystemExit):
             run_graph.parse_args(bad)
+
+
+@pytest.mark.parametrize("argv, n", [
+    ([], 0),
+    (["--record", "run.mcap"], 1),
+    (["--live", "0"], 1),
+    (["--record", "run.mcap", "--live", "0"], 1),  # the recorder serves the view
+    (["--record", "run.mcap", "--observers", "2"], 3),
+])
+def test_every_node_waits_for_the_observers(argv, n):
+    """The wait rule: the recorder, a live node of its own and the observers outside the run
+    are waited for by every node (plant: joint_states' min_subscribers 1 + n and its display
+    topics; controller and injector: their outputs), in every layout."""
+    o = run_graph.parse_args(argv).run
+    assert graph.observers(o) == n
+    plant = graph.run_parameters(graph.spec("plant"), o)
+    assert (plant["min_subscribers"], plant["observers"]) == (1 + n, n)
+    for name in ("controller", "injector"):
+        assert graph.run_parameters(graph.spec(name), o)["observers"] == n
+    for layout in (["--composed"], ["--loop"]):
+        (proc,) = [p for p in graph.processes(run_graph.parse_args(argv + layout).run)
+                   if p.name == "graph"]
+        args = list(proc.arguments)
+        assert (args[args.index("--observers") + 1] == str(o.observers)) if o.observers \
+            else "--observers" not in args
+    with pytest.raises(SystemExit):
+        run_graph.parse_args(["--observers", "-1"])

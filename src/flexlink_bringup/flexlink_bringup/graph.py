@@ -123,6 +123,9 @@ OPTIONS = (
            "one (runner: repeat the flag; launch: space-separated)"),
     Option("param", "", "NODE:NAME:=VALUE, one more parameter for a node, e.g. "
            "injector:faults.kind:=none (runner: repeat the flag; launch: ';'-separated)"),
+    Option("observers", "0", "nodes outside the run that take every topic (a recorder or "
+           "a live view started on their own): every node waits for them, as for record "
+           "and live, before the first sample"),
     Option("stop_timeout", "10.0", "s each process gets to end after SIGINT before it is "
            "killed"),
 )
@@ -147,6 +150,7 @@ class RunOptions:
     stop_timeout: float = 10.0
     priority: int = 0
     busy_wait_us: float = 0.0
+    observers: int = 0
 
 
 def options_from_text(values: Mapping[str, str]) -> RunOptions:
@@ -164,7 +168,8 @@ def options_from_text(values: Mapping[str, str]) -> RunOptions:
         param=tuple(s.strip() for s in text["param"].split(";") if s.strip()),
         stop_timeout=_number("stop_timeout", text["stop_timeout"]),
         priority=_integer("priority", text["priority"]),
-        busy_wait_us=_number("busy_wait_us", text["busy_wait_us"])))
+        busy_wait_us=_number("busy_wait_us", text["busy_wait_us"]),
+        observers=_integer("observers", text["observers"])))
 
 
 def add_arguments(parser: argparse.ArgumentParser, names: Sequence[str] = OPTION_NAMES) -> None:
@@ -178,7 +183,7 @@ def add_arguments(parser: argparse.ArgumentParser, names: Sequence[str] = OPTION
                       metavar="NODE:FILE" if o.name == "params_file" else "NODE:NAME:=VALUE")
         elif o.name in ("duration", "stop_timeout", "busy_wait_us"):
             kw.update(type=float, default=float(o.default))
-        elif o.name == "priority":
+        elif o.name in ("priority", "observers"):
             kw.update(type=int, default=int(o.default))
         elif o.name == "live_wait":
             kw.update(action="store_true")
@@ -229,6 +234,8 @@ def check(o: RunOptions) -> RunOptions:
         v = getattr(o, name)
         if not math.isfinite(v) or v < 0:
             raise OptionError(f"{name} must be a finite number >= 0, got {v!r}")
+    if o.observers < 0:
+        raise OptionError(f"observers must be >= 0, got {o.observers}")
     if not 0 <= o.priority <= 99:
         raise OptionError(f"priority must be in 0..99, got {o.priority}")
     if not (math.isfinite(o.busy_wait_us) and 0 <= o.busy_wait_us < 1000):
@@ -286,12 +293,19 @@ def spec(name: str) -> NodeSpec:
 
 
 # -- the wait rule -----------------------------------------------------------------------
+def observers(o: RunOptions) -> int:
+    """The nodes beside the loop that take every topic, which every node waits for before
+    its first message (else the bag misses the first samples, or all of them): the
+    recorder when the run is recorded, the live view when it has a node of its own (with a
+    recording, the recorder serves the live view from its own subscriptions), and the
+    ``observers`` started outside the run."""
+    return bool(o.record) + bool(o.live and not o.record) + o.observers
+
+
 def joint_states_readers(o: RunOptions) -> int:
     """joint_states subscriptions the plant waits for before sample 0 (its min_subscribers):
-    the controller, the recorder when the run is recorded (else the bag misses the first
-    samples, or all of them) and the live view when it has a node of its own (with a
-    recording, the recorder serves the live view from its own subscriptions)."""
-    return 1 + bool(o.record) + bool(o.live and not o.record)
+    the controller and the observers."""
+    return 1 + observers(o)
 
 
 # -- the nodes' parameters ---------------------------------------------------------------
@@ -316,6 +330,10 @@ def run_parameters(s: NodeSpec, o: RunOptions) -> dict[str, object]:
         if o.samples_file:
             params["samples_file"] = str(Path(o.samples_file).resolve())
         params["min_subscribers"] = joint_states_readers(o)
+        if o.plant == "sim":
+            params["observers"] = observers(o)
+    if s.name in ("controller", "injector"):
+        params["observers"] = observers(o)
     if s.name == "controller" and o.controller:
         params["controller"] = o.controller
     if s.name == "injector" and o.plant == "driver":
@@ -416,7 +434,7 @@ def option_arguments(o: RunOptions, names: Sequence[str]) -> list[str]:
 
 
 COMPOSED_OPTIONS = ("mode", "duration", "controller", "record", "live", "samples_file",
-                    "params_file", "param", "busy_wait_us")
+                    "params_file", "param", "busy_wait_us", "observers")
 """What the composed process is told (it neither records nor serves: --record and --live
 tell it the wait rule)."""
 LOOP_OPTIONS = (*COMPOSED_OPTIONS, "plant", "priority")

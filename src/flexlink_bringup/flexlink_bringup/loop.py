@@ -60,8 +60,8 @@ from .graph import LOOP_OPTIONS, OptionError, RunOptions
 
 SWITCH_INTERVAL = 1e-4  # s: a thread waiting for the GIL gets it within this (default 5 ms)
 GUARD_NS = 150_000  # the publisher thread stops this long before the next tick
-ACK_EVERY = 50  # lockstep: samples between waits for the readers' acknowledgements (the
-# display topics keep 10 messages, one every 10 samples at the least: 100 samples)
+ACK_EVERY = 50  # lockstep: samples between waits for the readers' acknowledgements (well
+# within the 1000 messages the display topics keep)
 ACK_TIMEOUT = 5.0  # s
 
 
@@ -202,8 +202,14 @@ class SimLoop:
         when_ready(plant_node, self._graph_ready, self._start)
 
     def _graph_ready(self) -> bool:
-        # the in-process controller reads joint_states without a subscription: it counts
-        return self.node.pub_states.get_subscription_count() + 1 >= self.node.min_subscribers
+        """joint_states read by min_subscribers (counting the in-process controller, which
+        reads it without a subscription) and every topic the loop publishes by the
+        observers (a recorder, a live view)."""
+        pubs = (self.node.pub_states, self.node.pub_profile, self.node.pub_shape,
+                self.controller.pub_cmd, self.controller.pub_state,
+                self.injector.pub_applied, self.injector.pub_fault)
+        return (self.node.pub_states.get_subscription_count() + 1 >= self.node.min_subscribers
+                and all(p.get_subscription_count() >= self.node.observers for p in pubs))
 
     def _start(self) -> None:
         self.node.get_logger().info(

@@ -41,7 +41,7 @@ from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
-from flexlink_common.validation import positive
+from flexlink_common.validation import integer, positive
 from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from flexlink_control.factory import make_controller
 from flexlink_control.gains import GAINS, validate_gains
@@ -70,6 +70,7 @@ class ControllerNode(Node):
                 max_gap=positive("parameter", "max_sample_gap", p["max_sample_gap"]))
             self.step = ControlStep(self.law, self.period_ns, bounds)
             timeout_ns = period_to_ns(float(p["sample_timeout"]), "sample_timeout")
+            self.observers = integer("parameter", "observers", p["observers"])
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # unusable, and the relay's repeat and restart
@@ -93,8 +94,15 @@ class ControllerNode(Node):
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
-            "waiting for a torque_command subscriber")
-        when_ready(self, lambda: self.pub_cmd.get_subscription_count() >= 1, self._subscribe)
+            f"waiting for {1 + self.observers} torque_command subscriber(s)"
+            + (f" and {self.observers} controller_state" if self.observers else ""))
+        when_ready(self, self._outputs_matched, self._subscribe)
+
+    def _outputs_matched(self) -> bool:
+        """The injector and the observers read torque_command, the observers
+        controller_state: joint_states is taken once they all can."""
+        return (self.pub_cmd.get_subscription_count() >= 1 + self.observers
+                and self.pub_state.get_subscription_count() >= self.observers)
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.JOINT_STATES, self._on_sample,

@@ -22,6 +22,7 @@ DEFAULTS: dict[str, Any] = {
     "max_sample_gap": MAX_GAP_PERIODS * 1e-3,
     "executor": "events",
     "cdr": True,
+    "observers": 0,
     "plausibility": dict(PLAUSIBILITY),
     **{name: to_dict(cls()) for name, cls in GAINS.items()},  # diftc.*, pdc.*, bc.*, ftc.*
 }
@@ -64,6 +65,10 @@ DESCRIPTIONS: dict[str, str] = {
     "max_sample_gap": "s: the adaptive laws integrate over the real time between samples up "
                       "to this gap, and hold across a longer one (a missing or late sample)",
     **PLAUSIBILITY_TEXT,
+    "observers": "nodes beside the loop that take every topic (a recorder, a live "
+                 "view of its own): torque_command and controller_state each wait for that many "
+                 "subscriptions beyond the injector's before joint_states is taken, so "
+                 "they miss nothing (run_graph and the launch set it)",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
     "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
            "(flexlink_common.cdr) | false: JointState objects",
@@ -77,6 +82,7 @@ RANGES: dict[str, Range] = {
     "sample_timeout": TIME,
     "u_max": (0.0, None),
     "max_sample_gap": TIME,
+    "observers": (0, None),
     **{f"{name}.{key}": (0.0, None) for name, cls in GAINS.items()
        for key in (*cls.POSITIVE, *cls.NON_NEGATIVE) if key not in cls.VECTORS},
 }

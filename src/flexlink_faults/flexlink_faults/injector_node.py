@@ -44,7 +44,7 @@ from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import RelayInput
 from flexlink_common.timebase import period_to_ns
-from flexlink_common.validation import positive
+from flexlink_common.validation import integer, positive
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
 from flexlink_faults.injector_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
 from flexlink_faults.step import ActuatorStep, Applied, switchable
@@ -76,6 +76,7 @@ class InjectorNode(Node):
             self.injector = self.step.injector
             timeout_ns = period_to_ns(positive("parameter", "command_timeout",
                                                p["command_timeout"]), "command_timeout")
+            self.observers = integer("parameter", "observers", p["observers"])
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.counts = self.step.counts  # nonfinite, layout, and the relay's repeat, restart
@@ -96,10 +97,16 @@ class InjectorNode(Node):
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
-        self.get_logger().info(f"injector {self.injector!r}; waiting for a "
-                               "torque_applied subscriber")
-        when_ready(self, lambda: self.pub_applied.get_subscription_count() >= 1,
-                   self._subscribe)
+        self.get_logger().info(
+            f"injector {self.injector!r}; waiting for {1 + self.observers} torque_applied "
+            "subscriber(s)" + (f" and {self.observers} fault_state" if self.observers else ""))
+        when_ready(self, self._outputs_matched, self._subscribe)
+
+    def _outputs_matched(self) -> bool:
+        """The plant and the observers read torque_applied, the observers fault_state:
+        torque_command is taken once they all can."""
+        return (self.pub_applied.get_subscription_count() >= 1 + self.observers
+                and self.pub_fault.get_subscription_count() >= self.observers)
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.TORQUE_COMMAND, self._on_command,

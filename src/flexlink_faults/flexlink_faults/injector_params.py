@@ -18,6 +18,7 @@ DEFAULTS: dict[str, Any] = {
     "command_timeout": 0.5,
     "executor": "events",
     "cdr": True,
+    "observers": 0,
 }
 
 DESCRIPTIONS: dict[str, str] = {
@@ -51,6 +52,10 @@ DESCRIPTIONS: dict[str, str] = {
     "faults.stuck.t_e": "s: end of each stuck-actuator window",
     "sample_period": "s: the plant's period: each command is held, and faulted, over it",
     "command_timeout": "s without torque_command before saying they stopped",
+    "observers": "nodes beside the loop that take every topic (a recorder, a live "
+                 "view of its own): torque_applied and fault_state each wait for that many "
+                 "subscriptions beyond the plant's before torque_command is taken, so "
+                 "they miss nothing (run_graph and the launch set it)",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
     "cdr": "true: the loop topics as pre-serialized CDR bytes and raw subscriptions "
            "(flexlink_common.cdr) | false: JointState objects",
@@ -71,6 +76,7 @@ RANGES: dict[str, Range] = {
     "faults.random.horizon": (0.0, None),
     "sample_period": TIME,
     "command_timeout": TIME,
+    "observers": (0, None),
 }
 RUNTIME: tuple[str, ...] = tuple(f"{stage}.enabled" for stage in STAGES)
 """The parameters that may change while the node runs (the others are read-only): each

@@ -99,6 +99,9 @@ class PlantNode(Node):
         self.min_subscribers = int(p["min_subscribers"])
         if self.min_subscribers < 1:
             raise ConfigError(f"parameter min_subscribers must be >= 1, got {self.min_subscribers}")
+        self.observers = int(p["observers"])
+        if self.observers < 0:
+            raise ConfigError(f"parameter observers must be >= 0, got {self.observers}")
         self.priority = int(p["realtime_priority"])
         if not 0 <= self.priority <= 99:
             raise ConfigError(f"parameter realtime_priority must be in 0..99, got {self.priority}")
@@ -161,7 +164,11 @@ class PlantNode(Node):
 
     # -- start ------------------------------------------------------------------------
     def _graph_ready(self) -> bool:
+        """joint_states read by min_subscribers (the controller and the observers), the
+        display topics by the observers, and a torque_applied publisher."""
         return (self.pub_states.get_subscription_count() >= self.min_subscribers
+                and self.pub_profile.get_subscription_count() >= self.observers
+                and self.pub_shape.get_subscription_count() >= self.observers
                 and self.sub_torque.get_publisher_count() >= 1)
 
     def _start(self) -> None:

@@ -25,6 +25,7 @@ DEFAULTS: dict[str, Any] = {
     "profile_period": 0.01,
     "shape_period": 0.02,
     "min_subscribers": 1,
+    "observers": 0,
     "realtime_priority": 0,
     "samples_file": "",
     "executor": "events",
@@ -45,8 +46,12 @@ DESCRIPTIONS: dict[str, str] = {
     "clock_period": "s of sample time between /clock messages (lockstep)",
     "profile_period": "s between deflection_profile messages",
     "shape_period": "s between link_shape markers",
-    "min_subscribers": "joint_states subscriptions to wait for before sample 0 (2 with a "
-                       "recorder)",
+    "min_subscribers": "joint_states subscriptions to wait for before sample 0: the "
+                       "controller and the observers",
+    "observers": "nodes beside the loop that take every topic (a recorder, a live view of "
+                 "its own): deflection_profile and link_shape (in the in-process loop, "
+                 "every topic) each wait for that many subscriptions before sample 0 "
+                 "(run_graph and the launch set it)",
     "realtime_priority": "SCHED_FIFO priority of the tick thread, 1..99; 0: normal scheduling",
     "samples_file": ".npz of every sample and the tick timing, written at the end; '': none",
     "executor": "events (rclpy EventsExecutor) | single (SingleThreadedExecutor)",
@@ -92,6 +97,7 @@ RANGES: dict[str, Range] = {
     "profile_period": TIME,
     "shape_period": TIME,
     "min_subscribers": (1, None),
+    "observers": (0, None),
     "realtime_priority": (0, 99),
     "busy_wait": (0.0, None),
     "stall_periods": (2, None),
