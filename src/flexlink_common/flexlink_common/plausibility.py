@@ -24,15 +24,15 @@ the last accepted sample allows it.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
 
-from .validation import check_keys, positive
+from .validation import FromMapping, positive
 
 
 @dataclass(frozen=True)
-class PlausibilityBounds:
+class PlausibilityBounds(FromMapping):
+
+    WHERE = "plausibility"
     xi_max: float = 2 * math.pi  # rad
     xi_dot_max: float = 50.0  # rad/s
     c_l_max: float = 0.5  # m
@@ -44,11 +44,6 @@ class PlausibilityBounds:
         for f in fields(self):
             object.__setattr__(self, f.name,
                                positive("plausibility", f.name, getattr(self, f.name)))
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> PlausibilityBounds:
-        check_keys("plausibility", values, tuple(f.name for f in fields(cls)))
-        return cls(**values)
 
 
 DEFAULTS: dict[str, float] = asdict(PlausibilityBounds())

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from collections.abc import Iterable, Mapping
+from typing import Any, ClassVar, Self
 
 
 class ConfigError(ValueError):
@@ -28,6 +30,26 @@ def check_keys(
     if missing:
         raise ValueError(f"{where}: missing key(s) {', '.join(map(repr, missing))}")
     return config
+
+
+class FromMapping:
+    """A frozen dataclass's ``from_mapping``: built from a plain mapping (a YAML section, a
+    node's parameters), unknown keys refused by name (``WHERE`` says whose), and each field
+    named in ``SECTIONS`` that comes as a mapping built by its own class's from_mapping."""
+
+    WHERE: ClassVar[str] = "parameter"
+    SECTIONS: ClassVar[Mapping[str, type]] = {}
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> Self:
+        """cls(**values), after :func:`check_keys` against its fields."""
+        names = tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+        check_keys(cls.WHERE, values, names)
+        kw = dict(values)
+        for name, kind in cls.SECTIONS.items():
+            if name in kw and not isinstance(kw[name], kind):
+                kw[name] = kind.from_mapping(kw[name])  # type: ignore[attr-defined]
+        return cls(**kw)
 
 
 def real(where: str, name: str, value: object, *, allow_inf: bool = False) -> float:

@@ -7,13 +7,18 @@ is derived from the dataclasses' defaults, so there is one source for each defau
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.timebase import period_to_ns
-from flexlink_common.validation import boolean, check_keys, integer, non_negative, positive
+from flexlink_common.validation import (
+    FromMapping,
+    boolean,
+    integer,
+    non_negative,
+    positive,
+)
 
 from .fake_hil import FakeCardConfig
 from .motor import MotorParams
@@ -27,7 +32,13 @@ MODES = ("realtime",)  # the simulated plant's mode parameter: hardware has only
 
 
 @dataclass(frozen=True)
-class DriverConfig:
+class DriverConfig(FromMapping):
+    WHERE = "driver"
+    SECTIONS = {
+        "channels": Channels, "amplifier": Amplifier, "encoder": Encoder, "gauge": Gauge,
+        "motor": MotorParams, "safety": SafetyConfig, "plausibility": PlausibilityBounds,
+        "fake": FakeCardConfig}
+
     card_type: str = "q2_usb"  # HIL board type (q2_usb, q8_usb, qpid_e, ...) or "fake"
     card_id: str = "0"  # board identifier among boards of that type
     autostart: bool = True  # configure and activate at start (plain `ros2 run`)
@@ -114,20 +125,6 @@ class DriverConfig:
             raise ValueError(
                 f"safety.torque_limit = {safety.torque_limit} N·m exceeds the motor's stall "
                 f"torque {stall:.4g} N·m at safety.voltage_limit = {safety.voltage_limit} V")
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> DriverConfig:
-        """From the nested mapping of parameters; unknown keys refused by name."""
-        names = tuple(f.name for f in fields(cls))
-        check_keys("driver", values, names)
-        kw = dict(values)
-        parts = {"channels": Channels, "amplifier": Amplifier, "encoder": Encoder,
-                 "gauge": Gauge, "motor": MotorParams, "safety": SafetyConfig,
-                 "plausibility": PlausibilityBounds, "fake": FakeCardConfig}
-        for name, kind in parts.items():
-            if name in kw and not isinstance(kw[name], kind):
-                kw[name] = kind.from_mapping(kw[name])
-        return cls(**kw)
 
     @property
     def is_fake(self) -> bool:

@@ -46,10 +46,10 @@ import json
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-from flexlink_common.validation import boolean, check_keys, integer, non_negative, real
+from flexlink_common.validation import FromMapping, boolean, integer, non_negative, real
 from flexlink_sim.params import LinkParams
 from flexlink_sim.plant import Plant, PlantConfig
 from flexlink_sim.sensors import RigSensorConfig, RigSensors
@@ -88,8 +88,10 @@ class FakeHILError(Exception):
 
 
 @dataclass(frozen=True)
-class FakeCardConfig:
+class FakeCardConfig(FromMapping):
     """The simulated rig behind the fake card (``fake.*`` parameters of the driver)."""
+
+    WHERE = "fake"
 
     initial_state: str = "rest"  # flexlink_sim initial state: rest | paper
     xi0: float = 0.0  # initial hub angle (rad)
@@ -139,11 +141,6 @@ class FakeCardConfig:
             raise ValueError(f"fake: gauge_offset must be inside ±adc_range, got "
                              f"gauge_offset={self.gauge_offset!r}")
         self.plant_config(1e-3)  # validates initial_state, integrator
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> FakeCardConfig:
-        check_keys("fake", values, tuple(f.name for f in fields(cls)))
-        return cls(**values)
 
     def plant_config(self, period: float) -> PlantConfig:
         return PlantConfig.from_mapping({

@@ -20,16 +20,16 @@ with (1). Defaults: the SRV02 figures of issue 6 (R_m 2.6 Ω, k_t = k_m = 7.68e-
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
 
-from flexlink_common.validation import check_keys, positive
+from flexlink_common.validation import FromMapping, positive
 
 
 @dataclass(frozen=True)
-class MotorParams:
+class MotorParams(FromMapping):
     """SRV02 parameters; every one a positive finite number, efficiencies in (0, 1]."""
+
+    WHERE = "motor"
 
     R_m: float = 2.6  # Ω
     k_t: float = 7.68e-3  # N·m/A
@@ -46,11 +46,6 @@ class MotorParams:
                 raise ValueError(
                     f"motor: {name} is an efficiency and must be <= 1, got "
                     f"{name}={getattr(self, name)!r}")
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> MotorParams:
-        check_keys("motor", values, tuple(f.name for f in fields(cls)))
-        return cls(**values)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -21,19 +21,19 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
 
 from flexlink_common.trips import TRIP_REASONS, TripLatch, limit_violation
-from flexlink_common.validation import check_keys, integer, positive
+from flexlink_common.validation import FromMapping, integer, positive
 
 __all__ = ["TRIP_REASONS", "SafetyConfig", "TripLatch", "limit_violation"]
 
 
 
 @dataclass(frozen=True)
-class SafetyConfig:
+class SafetyConfig(FromMapping):
+
+    WHERE = "safety"
     voltage_limit: float = 10.0  # V at the motor armature
     torque_limit: float = 1.2  # N·m commanded (the SRV02 stalls at ≈1.28 N·m at 10 V)
     watchdog_timeout: float = 0.1  # s without a fresh torque_applied → 0 V
@@ -53,11 +53,6 @@ class SafetyConfig:
         object.__setattr__(self, "implausible_trip",
                            integer("safety", "implausible_trip", self.implausible_trip,
                                    minimum=1))
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> SafetyConfig:
-        check_keys("safety", values, tuple(f.name for f in fields(cls)))
-        return cls(**values)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -12,11 +12,10 @@ does the inverse to produce those readings from the simulated link.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from flexlink_common.validation import check_keys, integer, positive
+from flexlink_common.validation import FromMapping, integer, positive
 
 # Quanser calibrates the strain gauge as a deflection angle α per volt (tip ≈ l·α)
 from flexlink_sim.sensors import QUANSER_ALPHA_PER_VOLT
@@ -38,15 +37,12 @@ def _channel(where: str, name: str, value: object, allow_none: bool = False) -> 
     return v
 
 
-def _from_mapping(cls: type, where: str, values: Mapping[str, Any]) -> Any:
-    check_keys(where, values, tuple(f.name for f in fields(cls)))
-    return cls(**values)
-
-
 @dataclass(frozen=True)
-class Channels:
+class Channels(FromMapping):
     """Card channels (zero-based). amplifier_enable: digital output enabling the amplifier,
     -1 if the amplifier has no enable line (VoltPAQ on a Q2-USB)."""
+
+    WHERE = "channels"
 
     motor_output: int = 0  # analog output → amplifier → SRV02 motor
     gauge_input: int = 0  # analog input ← strain-gauge conditioner
@@ -58,14 +54,12 @@ class Channels:
             object.__setattr__(self, f.name, _channel(
                 "channels", f.name, getattr(self, f.name), f.name == "amplifier_enable"))
 
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> Channels:
-        return _from_mapping(cls, "channels", values)
-
 
 @dataclass(frozen=True)
-class Amplifier:
+class Amplifier(FromMapping):
     """Power amplifier between the DAQ's analog output and the motor."""
+
+    WHERE = "amplifier"
 
     gain: float = 1.0  # V at the motor per V at the DAQ (VoltPAQ-X1: 1 or 3)
     sign: int = 1  # -1 if positive DAQ volts turn the hub negative
@@ -77,10 +71,6 @@ class Amplifier:
         object.__setattr__(self, "daq_range",
                            positive("amplifier", "daq_range", self.daq_range))
 
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> Amplifier:
-        return _from_mapping(cls, "amplifier", values)
-
     def daq_volts(self, motor_volts: float) -> float:
         """DAQ output that puts motor_volts on the armature."""
         return self.sign * motor_volts / self.gain
@@ -91,8 +81,10 @@ class Amplifier:
 
 
 @dataclass(frozen=True)
-class Encoder:
+class Encoder(FromMapping):
     """SRV02 load-shaft encoder: 4096 counts/rev in quadrature (8192: high-resolution)."""
+
+    WHERE = "encoder"
 
     counts_per_rev: int = 4096
     sign: int = 1
@@ -101,10 +93,6 @@ class Encoder:
         object.__setattr__(self, "counts_per_rev",
                            integer("encoder", "counts_per_rev", self.counts_per_rev, minimum=1))
         object.__setattr__(self, "sign", _sign("encoder", "sign", self.sign))
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> Encoder:
-        return _from_mapping(cls, "encoder", values)
 
     @property
     def rad_per_count(self) -> float:
@@ -120,13 +108,15 @@ class Encoder:
 
 
 @dataclass(frozen=True)
-class Gauge:
+class Gauge(FromMapping):
     """Strain gauge at the link root, calibrated as a deflection angle α per volt.
 
     The offset is measured at configure (``offset_samples`` readings with the link at rest);
     an offset beyond ``max_offset`` volts (a link that is not at rest, a gauge not wired or
     not balanced) refuses to configure.
     """
+
+    WHERE = "gauge"
 
     rad_per_volt: float = QUANSER_ALPHA_PER_VOLT
     link_length: float = 0.419  # m (tip deflection ≈ l·α)
@@ -140,10 +130,6 @@ class Gauge:
         object.__setattr__(self, "sign", _sign("gauge", "sign", self.sign))
         object.__setattr__(self, "offset_samples",
                            integer("gauge", "offset_samples", self.offset_samples, minimum=1))
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> Gauge:
-        return _from_mapping(cls, "gauge", values)
 
     @property
     def m_per_volt(self) -> float:

@@ -15,19 +15,20 @@ and a non-zero exit (3) instead; either way the trip goes on ``plant_status``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from flexlink_common.plausibility import Plausibility, PlausibilityBounds
 from flexlink_common.trips import TRIP_REASONS, TripLatch, limit_violation
-from flexlink_common.validation import boolean, check_keys, positive
+from flexlink_common.validation import FromMapping, boolean, positive
 
 TRIP_EXIT_CODE = 3
 
 
 @dataclass(frozen=True)
-class TripConfig:
+class TripConfig(FromMapping):
+
+    WHERE = "trips"
     enabled: bool = True
     angle_limit: float = 3.0  # rad of |xi| (the paper's runs stay below 1.3)
     deflection_limit: float = 0.4  # m of |c_l| (the paper's runs stay below 0.31)
@@ -40,11 +41,6 @@ class TripConfig:
             v = boolean("trips", f.name, v) if f.type in (bool, "bool") else positive(
                 "trips", f.name, v)
             object.__setattr__(self, f.name, v)
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> TripConfig:
-        check_keys("trips", values, tuple(f.name for f in fields(cls)))
-        return cls(**values)
 
 
 DEFAULTS: dict[str, Any] = asdict(TripConfig())

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
 
-from flexlink_common.validation import check_keys, non_negative, positive
+from flexlink_common.validation import FromMapping, non_negative, positive
 
 POSITIVE = {"EI", "l", "m", "I"}  # C and T may be 0
 
 
 @dataclass(frozen=True)
-class LinkParams:
+class LinkParams(FromMapping):
     """Parameters of the PDE (1)–(4); defaults are the paper's (Quanser rotary flexible link).
 
     EI  bending stiffness (N·m²), > 0
@@ -22,6 +20,8 @@ class LinkParams:
     C   viscous damping per unit length (N·s/m²), >= 0
     I   hub inertia (kg·m²), > 0
     """
+
+    WHERE = "link parameter"
 
     EI: float = 0.157
     T: float = 0.01
@@ -35,12 +35,6 @@ class LinkParams:
             check = positive if f.name in POSITIVE else non_negative
             object.__setattr__(self, f.name, check("link parameter", f.name,
                                                    getattr(self, f.name)))
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> LinkParams:
-        """Build from a mapping (e.g. a YAML section); unknown keys are refused by name."""
-        check_keys("link parameter", values, [f.name for f in fields(cls)])
-        return cls(**values)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -8,14 +8,12 @@ is sanitized (:func:`sanitize_torque`) and held over [t_k, t_{k+1}).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from flexlink_common.timebase import period_to_ns, seconds
-from flexlink_common.validation import check_keys, integer, positive, real
+from flexlink_common.validation import FromMapping, integer, positive, real
 
 from .fd_model import FDLinkModel, Outputs
 from .fd_scheme import PAPER_DT, FDStepper
@@ -56,8 +54,11 @@ def sanitize_torques(varpi: np.ndarray, limit: np.ndarray
 
 
 @dataclass(frozen=True)
-class PlantConfig:
+class PlantConfig(FromMapping):
     """Everything that defines a simulated plant; validated, with the paper's defaults."""
+
+    WHERE = "plant parameter"
+    SECTIONS = {"link": LinkParams, "rig": RigSensorConfig}
 
     link: LinkParams = field(default_factory=LinkParams)
     n_elements: int = 19
@@ -84,17 +85,6 @@ class PlantConfig:
             object.__setattr__(self, name, positive(where, name, getattr(self, name)))
         object.__setattr__(self, "xi0", real(where, "xi0", self.xi0))
         period_to_ns(self.period, "period")
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> PlantConfig:
-        """From a plain mapping (YAML): ``link`` and ``rig`` are sub-mappings."""
-        check_keys("plant parameter", values, [f.name for f in fields(cls)])
-        kw = dict(values)
-        if "link" in kw and not isinstance(kw["link"], LinkParams):
-            kw["link"] = LinkParams.from_mapping(kw["link"])
-        if "rig" in kw and not isinstance(kw["rig"], RigSensorConfig):
-            kw["rig"] = RigSensorConfig.from_mapping(kw["rig"])
-        return cls(**kw)
 
 
 class Plant:

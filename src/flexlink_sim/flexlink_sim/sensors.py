@@ -12,13 +12,12 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any, Protocol
 
 import numpy as np
 
-from flexlink_common.validation import check_keys, integer, non_negative, positive
+from flexlink_common.validation import FromMapping, integer, non_negative, positive
 
 from .fd_model import Outputs
 
@@ -58,8 +57,10 @@ class IdealSensors:
 
 
 @dataclass(frozen=True)
-class RigSensorConfig:
+class RigSensorConfig(FromMapping):
     """Parameters of the rig-like sensors (defaults: SRV02 encoder, Q2-USB 12-bit ADC)."""
+
+    WHERE = "rig sensor parameter"
 
     encoder_counts: int = 4096  # counts per revolution (quadrature)
     velocity_cutoff_hz: float = 50.0  # first-order filter on the encoder difference
@@ -83,11 +84,6 @@ class RigSensorConfig:
             else:
                 value = non_negative(where, f.name, value)
             object.__setattr__(self, f.name, value)
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> RigSensorConfig:
-        check_keys("rig sensor parameter", values, [f.name for f in fields(cls)])
-        return cls(**values)
 
 
 def _math(x: Any) -> Any:
