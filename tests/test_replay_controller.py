@@ -60,6 +60,9 @@ def test_replayed_samples_reproduce_the_recorded_commands(tmp_path):
         assert p.returncode == 0, p.stderr
         params = tmp_path / "params" / "flexlink__controller.yaml"
         assert params.is_file(), p.stdout
+        # the gains and the law, but not the graph it ran in (it waited for the recorder)
+        text = params.read_text()
+        assert "diftc:" in text and "observers" not in text, text
 
         same, cmp_same = _replay_into_controller(tmp_path, domain, orig, params, "same")
         assert cmp_same.returncode == 0, cmp_same.stdout + cmp_same.stderr

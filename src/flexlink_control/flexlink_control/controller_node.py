@@ -94,8 +94,9 @@ class ControllerNode(Node):
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
-            f"waiting for {1 + self.observers} torque_command subscriber(s)"
-            + (f" and {self.observers} controller_state" if self.observers else ""))
+            + ("waiting for a torque_command subscriber" if not self.observers else
+               f"waiting for {1 + self.observers} torque_command subscribers and "
+               f"{self.observers} controller_state"))
         when_ready(self, self._outputs_matched, self._subscribe)
 
     def _outputs_matched(self) -> bool:

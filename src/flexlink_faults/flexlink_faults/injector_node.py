@@ -98,8 +98,10 @@ class InjectorNode(Node):
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
         self.get_logger().info(
-            f"injector {self.injector!r}; waiting for {1 + self.observers} torque_applied "
-            "subscriber(s)" + (f" and {self.observers} fault_state" if self.observers else ""))
+            f"injector {self.injector!r}; "
+            + ("waiting for a torque_applied subscriber" if not self.observers else
+               f"waiting for {1 + self.observers} torque_applied subscribers and "
+               f"{self.observers} fault_state"))
         when_ready(self, self._outputs_matched, self._subscribe)
 
     def _outputs_matched(self) -> bool:

@@ -16,7 +16,8 @@ whose window they touch is refused: "(hole)" or "(truncated)" in the table, null
 JSON (integrity.py). A file that is not MCAP, or garbage after the magic, or a contract
 topic of the wrong type: one line on stderr, exit code 1. --compare exits 0 if the topic
 agrees sample by sample (within --tolerance), 1 if not. --params-out writes, per recorded
-node, a --params-file YAML of the parameters it ran with.
+node, a --params-file YAML of the parameters it ran with (but the graph's wiring:
+observers, min_subscribers).
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ from .rundata_bag import run_data
 
 EXIT_UNREADABLE = 1
 _ROS_OWN = {"start_type_description_service"}
+_WIRING = {"observers", "min_subscribers"}
+"""Parameters of the graph a node ran in (set by run_graph and the launch for the recorder
+and live view they started), not of the node: --params-out leaves them out, so a node
+re-run from the file does not wait for readers that are not there."""
 
 
 def parse(argv: Sequence[str]) -> argparse.Namespace:
@@ -91,7 +96,7 @@ def write_params(reader: BagReader, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for node, values in reader.node_parameters().items():
-        keep = {k: v for k, v in sorted(values.items()) if k not in _ROS_OWN}
+        keep = {k: v for k, v in sorted(values.items()) if k not in _ROS_OWN | _WIRING}
         path = out / (node.strip("/").replace("/", "__") + ".yaml")
         path.write_text(yaml.safe_dump({node: {"ros__parameters": _nest(keep)}},
                                        sort_keys=False))
