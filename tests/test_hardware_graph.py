@@ -11,8 +11,6 @@ the machine's load (timing is benchmarks/bench_realtime.py's):
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from ros_harness import INSTALL, NodeProcess, allocate_domain, share
@@ -29,6 +27,7 @@ from flexlink_sim.plant import PlantConfig
 from flexlink_study.closed_loop import Scenario, run
 
 RUN_S = 4.0  # s of closed loop compared with the simulation
+BUFFER = 120_000  # samples: the three-process run's task buffer (2 min at 1 kHz)
 
 pytestmark = pytest.mark.skipif(
     not (INSTALL / "flexlink_control" / "lib" / "flexlink_control" / "controller").exists()
@@ -54,8 +53,11 @@ def run_three_process(tmp) -> dict:
         controller = NodeProcess("flexlink_control", "controller", [
             "--ros-args", "--params-file", str(share("flexlink_control", "config",
                                                      "controller.yaml"))], domain, tmp)
+        # a task buffer of the whole run: how far a loaded machine lets three processes
+        # fall behind is the benchmark's; the card's overflow is test_hardware_fake's
         driver = start_driver(tmp, domain, params_file(
-            tmp, **{"fake.log_path": str(log), "samples_file": str(samples)}))
+            tmp, **{"fake.log_path": str(log), "samples_file": str(samples),
+                    "samples_in_buffer": BUFFER}))
         probe = Probe(domain, samples=False)
         procs = [driver, controller, injector]
         try:
@@ -66,7 +68,9 @@ def run_three_process(tmp) -> dict:
             out["controller_code"] = code
             n_stop = len(cl())
             assert wait_for(lambda: probe.last_status().get("watchdog") == 1.0, 10.0)
-            time.sleep(0.3)
+            # 300 more reads at 0 V (counted, not timed)
+            k = probe.last_status().get("samples", 0)
+            assert wait_for(lambda: probe.last_status().get("samples", 0) >= k + 300, 60.0)
             out["after_stop"] = cl()[n_stop:]
             out["status_watchdog"] = probe.last_status()
         finally:
