@@ -50,7 +50,7 @@ from rclpy.duration import Duration
 
 from flexlink_common import topics as tp
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes, when_ready
-from flexlink_common.rt import tune_thread
+from flexlink_common.rt import NoCycleCollection, tune_thread
 from flexlink_faults.injector_node import fault_values
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.plant_node import wait_until
@@ -198,6 +198,7 @@ class SimLoop:
         self.wall_s = 0.0
         self.failed = ""
         self._want = (False, False)
+        self.gc = NoCycleCollection()
         plant_node.executor_kind = "single"  # see the module docstring
         when_ready(plant_node, self._graph_ready, self._start)
 
@@ -229,7 +230,8 @@ class SimLoop:
             if not self.lockstep:
                 sys.setswitchinterval(SWITCH_INTERVAL)
                 self.node._tune_thread()  # timer slack; SCHED_FIFO or its one warning
-            self._ticks()
+            with self.gc:  # no collector pauses in the ticks
+                self._ticks()
         except Exception as e:  # a bug must end the run loudly, never hang it
             if not self.stop.is_set():
                 self.failed = f"{type(e).__name__}: {e}"
@@ -319,6 +321,8 @@ class SimLoop:
         c["wall_s"] = round(self.wall_s, 6)
         c["published"] = {k: v for k, v in self.outbox.published.items() if v}
         c["max_backlog"] = self.outbox.max_backlog
+        if self.gc.found:  # reference cycles left by the run (none expected)
+            c["gc_found"] = self.gc.found
         c.update({k: v for k, v in self.node.plant.rejected.items() if v})
         c["controller"] = {k: v for k, v in self.controller.counts.items() if v}
         c["injector"] = {k: v for k, v in self.injector.counts.items() if v}

@@ -53,7 +53,7 @@ from flexlink_common.node_main import ConfigError, make_executor, run
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import WRITER_EVIDENCE
-from flexlink_common.rt import tune_thread
+from flexlink_common.rt import NoCycleCollection, tune_thread
 from flexlink_common.writable import check_writable
 from flexlink_sim.sensors import Measurement
 
@@ -270,6 +270,15 @@ class DriverNode(LifecycleNode):
 
     # -- the read loop (its own thread) ------------------------------------------------
     def _loop(self) -> None:
+        """The read loop without collector pauses (its 0 V paths run before the collector
+        is back)."""
+        nogc = NoCycleCollection()
+        with nogc:
+            self._read_loop()
+        if nogc.found:
+            self.get_logger().warning(f"the read loop left {nogc.found} reference cycles")
+
+    def _read_loop(self) -> None:
         core, session, lock = self.core, self.session, self._lock
         local = self.local_answer
         executor = self._loop_executor

@@ -45,7 +45,7 @@ from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CLOCK_QOS, CONTROL_QOS, DISPLAY_QOS, LOOP_INPUT_QOS
-from flexlink_common.rt import tune_thread
+from flexlink_common.rt import NoCycleCollection, tune_thread
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.torque_hold import TorqueHold
 from flexlink_common.validation import boolean, integer, positive
@@ -139,6 +139,7 @@ class PlantNode(Node):
         self._first_ns = 0  # when sample 0 went out
         self._wall_s = 0.0  # from sample 0 to the end of the run
         self._last_msgs: tuple[Clock | None, Any] | None = None
+        self._nogc = NoCycleCollection()  # the real-time ticks run without collector pauses
 
         self.pub_states = self.create_publisher(JointState, tp.JOINT_STATES, CONTROL_QOS)
         self.pub_profile = self.create_publisher(JointState, tp.DEFLECTION_PROFILE, DISPLAY_QOS)
@@ -275,7 +276,8 @@ class PlantNode(Node):
     # -- real time ---------------------------------------------------------------------
     def _realtime_loop(self) -> None:
         try:
-            self._ticks()
+            with self._nogc:  # no collector pauses in the ticks
+                self._ticks()
         except Exception as e:  # at shutdown the context goes first: end quietly then
             if self._stop.is_set() or not self.context.ok():
                 return
@@ -429,6 +431,8 @@ class PlantNode(Node):
             c["trip"] = self.guard.latch.reason
         if self._wall_s:
             c["wall_s"] = round(self._wall_s, 6)
+        if self._nogc.found:  # reference cycles left by the ticks (none expected)
+            c["gc_found"] = self._nogc.found
         return json.dumps(c)
 
     def finish_run(self) -> None:
