@@ -1,7 +1,7 @@
 """Benchmark: the 1 kHz loop on time, layouts side by side in one run (issue 9).
 
 Each layout runs the simulated link in real time at 1 kHz for --duration s (default 60)
-with the recorder attached (the loop waits for it: min_subscribers 2), one after the other
+with the recorder attached (every node waits for it: observers 1), one after the other
 in this one run:
 
 * baseline: three processes as they were (rclpy executor, JointState objects, normal
@@ -96,11 +96,12 @@ def fifo(procs: dict[str, NodeProcess], priority: int) -> None:
 
 # -- the layouts --------------------------------------------------------------------------
 def start_layout(layout: str, mode: str, duration: float, domain: int, tmp: Path,
-                 samples: Path, priority: int, busy_us: float, min_subs: int
+                 samples: Path, priority: int, busy_us: float, observers: int
                  ) -> dict[str, NodeProcess]:
+    """The layout's processes; every node waits for the ``observers`` (the recorder)."""
     if layout == "in_process":
         args = ["--mode", mode, "--duration", str(duration), "--samples-file", str(samples),
-                "--min-subscribers", str(min_subs), "--priority", str(priority),
+                "--observers", str(observers), "--priority", str(priority),
                 "--busy-wait-us", str(busy_us)]
         return {"loop": NodeProcess("flexlink_bringup", "loop", args, domain, tmp,
                                     tag=f"{layout}-{mode}")}
@@ -108,10 +109,10 @@ def start_layout(layout: str, mode: str, duration: float, domain: int, tmp: Path
     procs = {}
     for name in ("injector", "controller", "plant"):
         s = graph.spec(name)
-        params: dict[str, object] = {"cdr": cdr}
+        params: dict[str, object] = {"cdr": cdr, "observers": observers}
         if name == "plant":
             params.update(duration=duration, samples_file=str(samples),
-                          min_subscribers=min_subs)
+                          min_subscribers=1 + observers)
             if busy_on:
                 params["busy_wait"] = busy_us * 1e-6
             if fifo_on:
@@ -136,7 +137,7 @@ def run_layout(layout: str, mode: str, duration: float, tmp: Path, priority: int
                 raise RuntimeError("recorder did not start:\n" + procs["recorder"].output())
         try:
             procs.update(start_layout(layout, mode, duration, domain, tmp, samples, priority,
-                                      busy_us, 2 if record else 1))
+                                      busy_us, 1 if record else 0))
             main = procs.get("plant") or procs["loop"]
             three_fifo = THREE.get(layout, (0, 1, 0))[1]  # in_process: the recorder
             if three_fifo:

@@ -164,7 +164,7 @@ def run_graph_realtime(seconds: float, record: bool, recorder_args: tuple = ()) 
                               ["--output", str(bag), *recorder_args], domain, Path(tmp))
             if not rec.wait_for_output("ready", 30):
                 raise RuntimeError(rec.output())
-            argv += ["--param", "plant:min_subscribers:=2"]
+            argv += ["--observers", "1"]  # every node waits for it
         cpu = 0.0
         proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
