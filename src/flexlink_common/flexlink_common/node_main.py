@@ -18,6 +18,7 @@ A node may set:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -35,6 +36,7 @@ from rclpy.timer import Timer
 
 from .network import network_env
 from .ros_args import ArgumentError, check_arguments
+from .rt import NoCycleCollection
 from .validation import ConfigError
 
 EXIT_CONFIG = 2
@@ -74,6 +76,8 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
     The process ends at SIGINT/SIGTERM, when every node that has a ``done`` future has
     completed it, or at once when a node sets a non-zero ``abort_code`` (a safety stop: the
     process exits with it); ``on_shutdown(node)`` then runs for each node, in reverse order.
+    When every node says ``no_gc`` (the loop's relays: they answer each sample from the
+    executor's thread), the spin runs without collector pauses (rt.NoCycleCollection).
     """
     default_network_env()
     stop = threading.Event()
@@ -107,10 +111,15 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
             executor.add_node(node)
         futures = [f for f in (getattr(n, "done", None) for n in nodes) if f is not None]
         context = nodes[0].context
-        # spin_once in a loop: rclpy 7.1.6's EventsExecutor.spin() runs no callback at all
-        while context.ok() and not stop.is_set() and not (futures and all(
-                f.done() for f in futures)) and not _aborted(nodes):
-            executor.spin_once(timeout_sec=0.1)
+        nogc = NoCycleCollection() if all(getattr(n, "no_gc", False) for n in nodes) else None
+        with nogc or contextlib.nullcontext():
+            # spin_once in a loop: rclpy 7.1.6's EventsExecutor.spin() runs no callback at all
+            while context.ok() and not stop.is_set() and not (futures and all(
+                    f.done() for f in futures)) and not _aborted(nodes):
+                executor.spin_once(timeout_sec=0.1)
+        if nogc is not None and nogc.found:
+            print(f"[{_prog()}] the spin left {nogc.found} reference cycles (collected at "
+                  "the end)", file=sys.stderr, flush=True)
         if futures and all(f.done() for f in futures):
             code = max(int(getattr(n, "exit_code", 0)) for n in nodes)
         code = max(code, _aborted(nodes))

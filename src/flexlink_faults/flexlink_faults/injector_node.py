@@ -59,6 +59,8 @@ def fault_values(a: Applied) -> dict[str, float]:
 
 
 class InjectorNode(Node):
+    no_gc = True  # node_main spins it without collector pauses (it answers each sample)
+
     def __init__(self, in_loop: bool = False, **node_options: Any) -> None:
         """node_options go to rclpy's Node (e.g. parameter_overrides, when composed).
         ``in_loop``: the in-process loop (flexlink_bringup.loop) calls ``step`` and these
