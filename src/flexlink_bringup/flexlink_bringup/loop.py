@@ -357,6 +357,8 @@ class DriverLoop:
         self._want = (False, False)
         self._finished = False
         driver.local_written = self.gate.opened
+        driver.local_outputs = (controller.pub_cmd, controller.pub_state,
+                                injector.pub_applied, injector.pub_fault)
         driver.local_answer = self.answer  # the driver starts its task once this is set
 
     def answer(self, t_ns: int, m: Any, varpi: float, next_due_ns: int) -> float:

@@ -84,6 +84,7 @@ class DriverNode(LifecycleNode):
         self.in_loop = in_loop
         # in the loop: (t_ns, measurement, torque being applied, next sample due) → ϖ
         self.local_answer: Callable[[int, Measurement, float, int], float] | None = None
+        self.local_outputs: tuple[Any, ...] = ()  # the loop's controller/injector publishers
         self.local_written: Callable[[int], None] | None = None  # after the write: next due
         try:
             self.cfg = cfg = DriverConfig.from_mapping(
@@ -229,9 +230,11 @@ class DriverNode(LifecycleNode):
 
     def _graph_ready(self) -> bool:
         n = self.cfg.min_subscribers
-        if self.in_loop:  # the loop's own controller counts as one joint_states reader
+        if self.in_loop:  # the loop's own controller counts as one joint_states reader,
+            # the others are observers (a recorder, a live view): the loop's topics too
             return self.local_answer is not None and (
-                self.pub_states.get_subscription_count() + 1 >= n)
+                self.pub_states.get_subscription_count() + 1 >= n) and all(
+                p.get_subscription_count() >= n - 1 for p in self.local_outputs)
         return n == 0 or (self.pub_states.get_subscription_count() >= n
                           and self.sub_torque.get_publisher_count() >= 1)
 
