@@ -137,3 +137,25 @@ class RelayInput(Generic[T]):
             self.node.get_logger().warning(
                 f"no {self.topic} for {self.silence.timeout_ns / 1e9} s "
                 f"(last stamp t={self.gate.last_ns} ns); waiting")
+
+
+class OutputWait:
+    """A relay's start rule: it takes its input only once its loop output has the next
+    node's subscription plus ``observers`` more (a recorder, a live view) and its display
+    output the observers', so none of them misses the first answer."""
+
+    def __init__(self, loop_pub: Any, display_pub: Any, observers: int) -> None:
+        self.loop_pub, self.display_pub, self.observers = loop_pub, display_pub, observers
+
+    def matched(self) -> bool:
+        return (self.loop_pub.get_subscription_count() >= 1 + self.observers
+                and self.display_pub.get_subscription_count() >= self.observers)
+
+    def says(self) -> str:
+        """What the relay is waiting for, for its start line."""
+        loop, display = self.loop_pub.topic_name, self.display_pub.topic_name
+        loop, display = loop.rsplit("/", 1)[-1], display.rsplit("/", 1)[-1]
+        if not self.observers:
+            return f"waiting for a {loop} subscriber"
+        return (f"waiting for {1 + self.observers} {loop} subscribers and "
+                f"{self.observers} {display}")

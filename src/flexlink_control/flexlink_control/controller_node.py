@@ -39,7 +39,7 @@ from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
-from flexlink_common.relay import RelayInput
+from flexlink_common.relay import OutputWait, RelayInput
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import integer, positive
 from flexlink_control.controller_params import DEFAULTS, DESCRIPTIONS, RANGES, RUNTIME
@@ -94,18 +94,11 @@ class ControllerNode(Node):
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
+        wait = OutputWait(self.pub_cmd, self.pub_state, self.observers)  # the injector's
         self.get_logger().info(
             f"{name} controller, xi_d = {self.law.xi_d} rad, sample period {period} s; "
-            + ("waiting for a torque_command subscriber" if not self.observers else
-               f"waiting for {1 + self.observers} torque_command subscribers and "
-               f"{self.observers} controller_state"))
-        when_ready(self, self._outputs_matched, self._subscribe)
-
-    def _outputs_matched(self) -> bool:
-        """The injector and the observers read torque_command, the observers
-        controller_state: joint_states is taken once they all can."""
-        return (self.pub_cmd.get_subscription_count() >= 1 + self.observers
-                and self.pub_state.get_subscription_count() >= self.observers)
+            f"{wait.says()}")
+        when_ready(self, wait.matched, self._subscribe)
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.JOINT_STATES, self._on_sample,

@@ -42,7 +42,7 @@ from flexlink_common.counted_log import CountedLog
 from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
-from flexlink_common.relay import RelayInput
+from flexlink_common.relay import OutputWait, RelayInput
 from flexlink_common.timebase import period_to_ns
 from flexlink_common.validation import integer, positive
 from flexlink_faults.injector import DEFAULTS as INJECTOR_DEFAULTS
@@ -99,18 +99,9 @@ class InjectorNode(Node):
             return
         steady_timer(self, min(0.1, timeout_ns / 2e9), self.input.check_silence)
         steady_timer(self, 0.1, lambda: self.input.watch_writers(self, self.sub))
-        self.get_logger().info(
-            f"injector {self.injector!r}; "
-            + ("waiting for a torque_applied subscriber" if not self.observers else
-               f"waiting for {1 + self.observers} torque_applied subscribers and "
-               f"{self.observers} fault_state"))
-        when_ready(self, self._outputs_matched, self._subscribe)
-
-    def _outputs_matched(self) -> bool:
-        """The plant and the observers read torque_applied, the observers fault_state:
-        torque_command is taken once they all can."""
-        return (self.pub_applied.get_subscription_count() >= 1 + self.observers
-                and self.pub_fault.get_subscription_count() >= self.observers)
+        wait = OutputWait(self.pub_applied, self.pub_fault, self.observers)  # the plant's
+        self.get_logger().info(f"injector {self.injector!r}; {wait.says()}")
+        when_ready(self, wait.matched, self._subscribe)
 
     def _subscribe(self) -> None:
         self.sub = self.create_subscription(JointState, tp.TORQUE_COMMAND, self._on_command,
