@@ -318,22 +318,29 @@ def test_over_deflection_trips_and_stays_tripped_until_reset(tmp_path, domain):
 
 
 # -- HIL error ------------------------------------------------------------------------
-def test_hil_error_on_read_leaves_zero_volts_and_the_card_closed(tmp_path, domain):
+def run_to_its_end(tmp_path: Path, domain: int, overrides: dict, timeout: float = 30.0
+                   ) -> tuple[int, str, list[dict], Probe]:
+    """The driver on the fake card with these parameter overrides, a probe answering with
+    hold(), until the driver ends by itself: (exit code, its log, the card's log, the
+    probe)."""
     log = tmp_path / "card.jsonl"
-    cl = CardLog(log)
     p = start_driver(tmp_path, domain, params_file(
-        tmp_path, **{"fake.log_path": str(log), "fake.fail_read_after": 3.0}))
+        tmp_path, **{"fake.log_path": str(log), **overrides}))
     probe = Probe(domain, answer=hold())
     try:
-        assert wait_for(lambda: p.proc.poll() is not None, 30.0), p.output()
+        assert wait_for(lambda: p.proc.poll() is not None, timeout), p.output()
     finally:
         probe.close()
         code = p.stop()
-    out = p.log_path.read_text()
+    return code, p.log_path.read_text(), CardLog(log)(), probe
+
+
+def test_hil_error_on_read_leaves_zero_volts_and_the_card_closed(tmp_path, domain):
+    code, out, entries, probe = run_to_its_end(tmp_path, domain,
+                                                 {"fake.fail_read_after": 3.0})
     assert code == 1, out
     assert "HIL error in the read loop" in out and "injected read error" in out
     assert "0 V written; card closed" in out
-    entries = cl()
     assert any(v != 0.0 for v in last_writes(entries))  # it was driving
     assert "task_read_error" in [e["call"] for e in entries]
     assert_zero_volts_last_then_closed(entries)
@@ -342,41 +349,23 @@ def test_hil_error_on_read_leaves_zero_volts_and_the_card_closed(tmp_path, domai
 
 # -- the driver never leaves voltage on (issue 14) --------------------------------------
 def test_card_watchdog_is_armed_at_activate(tmp_path, domain):
-    log = tmp_path / "card.jsonl"
-    p = start_driver(tmp_path, domain, params_file(
-        tmp_path, **{"fake.log_path": str(log), "duration": 0.5}))
-    probe = Probe(domain, answer=hold())
-    try:
-        assert wait_for(lambda: p.proc.poll() is not None, 30.0), p.output()
-    finally:
-        probe.close()
-        code = p.stop()
-    assert code == 0, p.log_path.read_text()
-    calls = [e["call"] for e in CardLog(log)()]
+    code, out, entries, probe = run_to_its_end(tmp_path, domain, {"duration": 0.5})
+    assert code == 0, out
+    calls = [e["call"] for e in entries]
     armed = calls.index("watchdog_start")
     assert calls.index("watchdog_set_analog_expiration_state") < armed < calls.index(
         "task_start")
     assert "watchdog_expired" not in calls  # reloaded at every write
-    assert_zero_volts_last_then_closed(CardLog(log)())
+    assert_zero_volts_last_then_closed(entries)
 
 
 def test_hung_read_ends_the_run_with_zero_volts_from_the_supervisor(tmp_path, domain):
     """The read blocked at sample 3000 and 2.39 V stayed on for 8.2 s, with no log line."""
-    log = tmp_path / "card.jsonl"
-    cl = CardLog(log)
-    p = start_driver(tmp_path, domain, params_file(
-        tmp_path, **{"fake.log_path": str(log), "fake.hang_read_after": 1.5}))
-    probe = Probe(domain, answer=hold())
-    try:
-        assert wait_for(lambda: p.proc.poll() is not None, 30.0), p.output()
-    finally:
-        probe.close()
-        code = p.stop()
-    out = p.log_path.read_text()
+    code, out, entries, probe = run_to_its_end(tmp_path, domain,
+                                                 {"fake.hang_read_after": 1.5})
     assert code == 1, out
     assert "HIL read did not return within safety.read_timeout" in out, out
     assert "supervisor: 0 V written" in out
-    entries = cl()
     calls = [e["call"] for e in entries]
     hang = calls.index("task_read_hang")
     assert any(v != 0.0 for v in last_writes(entries[:hang]))  # it was driving
@@ -387,40 +376,21 @@ def test_hung_read_ends_the_run_with_zero_volts_from_the_supervisor(tmp_path, do
 
 def test_failing_writes_are_reported_and_the_card_watchdog_sets_zero(tmp_path, domain):
     """When every write failed, the log said "0 V written and card closed" with 1.32 V on."""
-    log = tmp_path / "card.jsonl"
-    cl = CardLog(log)
-    p = start_driver(tmp_path, domain, params_file(
-        tmp_path, **{"fake.log_path": str(log), "fake.fail_write_after": 1.5}))
-    probe = Probe(domain, answer=hold())
-    try:
-        assert wait_for(lambda: p.proc.poll() is not None, 30.0), p.output()
-    finally:
-        probe.close()
-        code = p.stop()
-    out = p.log_path.read_text()
+    code, out, entries, probe = run_to_its_end(tmp_path, domain,
+                                                 {"fake.fail_write_after": 1.5})
     assert code == 1, out
     assert "injected write error" in out
     assert "0 V written" not in out.replace("0 V NOT written", "")
     assert "0 V NOT written" in out and "the card's watchdog expired: it set 0 V itself" in out
-    entries = cl()
     assert "watchdog_expired" in [e["call"] for e in entries]
     assert motor_output(entries) == 0.0  # the card's watchdog, not a write, zeroed it
 
 
 def test_encoder_glitch_is_refused_not_published_and_zero_volts_for_it(tmp_path, domain):
     """One 400-count glitch put 3000 samples at the torque limit: now it is refused."""
-    log = tmp_path / "card.jsonl"
-    cl = CardLog(log)
-    p = start_driver(tmp_path, domain, params_file(
-        tmp_path, **{"fake.log_path": str(log), "fake.glitch_at": 1.0, "duration": 2.0,
-                     "fake.initial_state": "rest"}))
-    probe = Probe(domain, answer=hold())
-    try:
-        assert wait_for(lambda: p.proc.poll() is not None, 40.0), p.output()
-    finally:
-        probe.close()
-        code = p.stop()
-    out = p.log_path.read_text()
+    code, out, entries, probe = run_to_its_end(
+        tmp_path, domain, {"fake.glitch_at": 1.0, "duration": 2.0, "fake.initial_state": "rest"},
+        timeout=40.0)
     assert code == 0, out
     assert "implausible sample refused" in out and "TRIPPED" not in out
     stamps = [s.t_ns for s in probe.samples]
@@ -428,5 +398,5 @@ def test_encoder_glitch_is_refused_not_published_and_zero_volts_for_it(tmp_path,
     xs = [s.xi for s in probe.samples]
     assert max(abs(b - a) for a, b in zip(xs, xs[1:], strict=False)) < 0.05
     assert max(abs(s.xi_dot) for s in probe.samples) < 5.0  # the filter never saw it
-    writes = [e for e in cl() if e["call"] == "write_analog"]
+    writes = [e for e in entries if e["call"] == "write_analog"]
     assert max(abs(e["volts"][0]) for e in writes) < 5.0
