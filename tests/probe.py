@@ -38,6 +38,7 @@ class Probe:
         self.node = Node(name, namespace=namespace, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._clients: dict[str, Any] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, name=f"{name}-spin", daemon=True)
         self._thread.start()
@@ -66,6 +67,22 @@ class Probe:
     def publisher(self, topic: str, msg_type: type = JointState,
                   qos: QoSProfile = CONTROL_QOS) -> Any:
         return self.node.create_publisher(msg_type, topic, qos)
+
+    def set_parameter(self, node: str, name: str, value: Any, timeout: float = 20.0) -> Any:
+        """Set one parameter of /flexlink/<node> through its set_parameters service (the
+        client made once per node); the SetParametersResult."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        cli = self._clients.get(node)
+        if cli is None:
+            cli = self._clients[node] = self.node.create_client(
+                SetParameters, f"{NAMESPACE}/{node}/set_parameters")
+        assert cli.wait_for_service(timeout_sec=timeout), f"no {node}/set_parameters"
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        fut = cli.call_async(req)
+        assert self.wait_until(fut.done, timeout), f"{node}/set_parameters did not answer"
+        return fut.result().results[0]
 
     @staticmethod
     def wait_until(predicate: Callable[[], bool], timeout: float, poll: float = 0.02) -> bool:

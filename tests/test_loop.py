@@ -118,18 +118,6 @@ def test_a_bag_of_the_loop_is_a_bag_of_the_three_process_graph(tmp_path):
         assert a[topic][2] == b[topic][2], topic
 
 
-def set_parameter(probe, node, name, value):
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-
-    cli = probe.node.create_client(SetParameters, f"/flexlink/{node}/set_parameters")
-    assert cli.wait_for_service(timeout_sec=20)
-    req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    fut = cli.call_async(req)
-    assert probe.wait_until(fut.done, 20)
-    return fut.result().results[0]
-
-
 def test_parameters_set_while_the_real_time_loop_runs_apply_between_two_ticks(tmp_path):
     with allocate_domain() as domain, Probe(domain) as probe:
         states = probe.record(tp.CONTROLLER_STATE)
@@ -143,14 +131,14 @@ def test_parameters_set_while_the_real_time_loop_runs_apply_between_two_ticks(tm
         try:
             assert loop.wait_for_output("sample 0 goes out", 60), loop.output()
             assert probe.wait_until(lambda: len(states) > 200, 30)
-            assert set_parameter(probe, "controller", "xi_d", 0.25).successful
-            r = set_parameter(probe, "controller", "xi_d", math.nan)
+            assert probe.set_parameter("controller", "xi_d", 0.25).successful
+            r = probe.set_parameter("controller", "xi_d", math.nan)
             assert not r.successful and "xi_d" in r.reason
-            r = set_parameter(probe, "controller", "controller", "pdc")
+            r = probe.set_parameter("controller", "controller", "pdc")
             # read-only by its descriptor (controller_params.RUNTIME): rclpy names it
             assert not r.successful and "read-only parameter: controller" in r.reason
-            assert set_parameter(probe, "injector", "faults.enabled", False).successful
-            assert not set_parameter(probe, "injector", "faults.enabled", 3).successful
+            assert probe.set_parameter("injector", "faults.enabled", False).successful
+            assert not probe.set_parameter("injector", "faults.enabled", 3).successful
             out = finish(loop)
         finally:
             loop.kill()

@@ -24,18 +24,6 @@ def restamp(msg, t_ns):
     return msg
 
 
-def _set_param(probe, node, name, value):
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-
-    cli = probe.node.create_client(SetParameters, f"/flexlink/{node}/set_parameters")
-    assert cli.wait_for_service(timeout_sec=10)
-    req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    fut = cli.call_async(req)
-    assert probe.wait_until(fut.done, 10)
-    return fut.result().results[0]
-
-
 @pytest.mark.parametrize("controller", ["diftc", "ftc"])
 def test_controller_outliers_and_bad_stamps(tmp_path, controller):
     """xi_dot = 100 rad/s took omega_hat 0.81 -> 514 (u 55-60 N m for 2 s); 1e100 made the
@@ -71,9 +59,9 @@ def test_controller_outliers_and_bad_stamps(tmp_path, controller):
                     assert ctrl.wait_for_output(said, 10), ctrl.output()
             # runtime sets out of range are refused (xi_d = 1e6 gave u = 1.55e38)
             for bad in (1e6, 1e300, -7.0):
-                r = _set_param(probe, "controller", "xi_d", bad)
+                r = probe.set_parameter("controller", "xi_d", bad, timeout=10)
                 assert not r.successful and "xi_d" in r.reason
-            assert _set_param(probe, "controller", "xi_d", math.pi / 4).successful
+            assert probe.set_parameter("controller", "xi_d", math.pi / 4, timeout=10).successful
         finally:
             assert ctrl.stop() == 0, ctrl.output()
     out = ctrl.log_path.read_text()

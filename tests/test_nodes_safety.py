@@ -150,8 +150,6 @@ def controller_alone(tmp_path):
 
 
 def test_controller_survives_bad_samples_and_silence_and_takes_xi_d(controller_alone):
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
 
     from flexlink_control.base import Sample
     from flexlink_control.factory import make_controller
@@ -188,14 +186,8 @@ def test_controller_survives_bad_samples_and_silence_and_takes_xi_d(controller_a
     assert ctrl.output().count("no joint_states for") == 1
 
     # xi_d while running: a number is taken, the rest refused
-    cli = probe.node.create_client(SetParameters, "/flexlink/controller/set_parameters")
-    assert cli.wait_for_service(timeout_sec=10)
-
     def set_param(name, value):
-        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-        fut = cli.call_async(req)
-        assert probe.wait_until(fut.done, 10)
-        return fut.result().results[0]
+        return probe.set_parameter("controller", name, value, timeout=10)
 
     assert set_param("xi_d", 0.5).successful
     assert not set_param("xi_d", math.nan).successful
