@@ -122,3 +122,33 @@ def test_dead_zone_on_arrays_equals_floats_and_keeps_nan():
     np.testing.assert_array_equal(out, ref)
     # identity parameters: a member without a dead-zone gets u itself
     np.testing.assert_array_equal(dead_zone(u[:-1], 1.0, 1.0, 0.0, 0.0), u[:-1])
+
+
+def test_the_batch_counts_each_members_torques_brought_into_its_range():
+    """clipped/nonfinite count the samples whose varpi (what the plant gets) left the range:
+    the injector clips it to the plant's limit, so the plant never sees one to count."""
+    bias = {"deadzone": {"enabled": False},
+            "faults": {"kind": "intervals", "intervals": {
+                "t_s": [0.0], "t_e": [1.0], "phi": [1.0], "bias": [0.4],
+                "bias_kind": ["constant"]}}}
+    inj = BatchInjector([bias, {"deadzone": {"enabled": False}, "faults": {"kind": "none"}}],
+                        1e-3, 3, [0.5, 0.5])
+    for k, u in enumerate(([0.3, 0.3], [0.05, 0.7], [-0.3, np.nan])):
+        varpi, _, _ = inj.apply(k, np.array(u))
+        assert np.all(np.abs(varpi) <= 0.5) and np.all(np.isfinite(varpi))
+    # member 0: 0.3 + 0.4 over the limit at k = 0 only (0.45 and 0.1 are inside); member 1:
+    # u is limited before the dead-zone and nan made 0 there, so its varpi never left it
+    assert list(inj.clipped) == [1, 0] and list(inj.nonfinite) == [0, 0]
+    # a run: a 0.5 N m bias on [0, 0.5) s over commands already at the 1.28 N m limit
+    sc = [Scenario(controller=c, plant=PlantConfig(torque_limit=1.28), duration=1.0,
+                   injector={"deadzone": {"enabled": False}, "faults": {
+                       "kind": "intervals", "intervals": {"t_s": [0.0], "t_e": [0.5],
+                                                          "phi": [1.0], "bias": [0.5]}}})
+          for c in ("pdc", "bc", "ftc", "diftc")]
+    res = run_batch(sc)
+    for b in range(len(sc)):
+        member = res.run(b)
+        over = np.abs(member.U + 0.5 * (res.t < 0.5)) > 1.28  # varpi before the range
+        assert res.clipped[b] == np.count_nonzero(over), sc[b].controller
+        assert np.all(np.abs(member.varpi[over]) == 1.28) and res.nonfinite[b] == 0
+    assert res.clipped[:3].min() > 0  # (PDC, BC and FTC do reach it)

@@ -163,7 +163,7 @@ class BatchResult:
     series: dict[str, np.ndarray]
     state: dict[str, dict[str, np.ndarray]]  # controller -> signal -> (n, B_c)
     members: dict[str, np.ndarray]  # controller -> its members' indices
-    clipped: np.ndarray
+    clipped: np.ndarray  # per member: samples whose torque was brought into the range
     nonfinite: np.ndarray
 
     def run(self, b: int) -> RunData:
@@ -256,4 +256,6 @@ def run_batch(scenarios: Sequence[Scenario], series: Sequence[str] = SERIES,
     if progress is not None:
         progress(1.0)
     t = np.arange(n) * plant.period_ns / 1e9
-    return BatchResult(scenarios, t, rec, state, members, plant.clipped, plant.nonfinite)
+    # the injector brings varpi into the plant's own range, so the plant (whose guard stays)
+    # never has to: the counts are the injector's
+    return BatchResult(scenarios, t, rec, state, members, inj.clipped, inj.nonfinite)

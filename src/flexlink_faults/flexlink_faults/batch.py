@@ -25,7 +25,9 @@ class BatchInjector:
     """u (B) -> U = D(u) -> varpi over [t_k, t_k+1), for sample k of a run of n samples.
 
     ``limits``: each member's actuator range (N m; default the plant's): u and varpi are
-    brought inside it as :meth:`Injector.apply` does (non-finite -> 0, beyond -> clipped)."""
+    brought inside it as :meth:`Injector.apply` does (non-finite -> 0, beyond -> clipped);
+    :attr:`nonfinite` and :attr:`clipped` count, per member, the samples whose varpi (the
+    torque the plant gets) had to be."""
 
     def __init__(self, configs: Sequence[Mapping[str, Any]], period: float, n: int,
                  limits: Sequence[float] | None = None) -> None:
@@ -37,6 +39,8 @@ class BatchInjector:
         unique = {k: i for i, k in reversed(list(enumerate(keys)))}
         made = {k: make_injector(configs[i], period, limits[i]) for k, i in unique.items()}
         self.limit = np.array([made[k].limit for k in keys])
+        self.nonfinite = np.zeros(len(keys), dtype=np.int64)
+        self.clipped = np.zeros(len(keys), dtype=np.int64)
         injectors = [made[k] for k in keys]
         self.B = len(injectors)
         period_ns = period_to_ns(period, "injector period")
@@ -58,5 +62,8 @@ class BatchInjector:
         """(varpi, U, fault active) of every member for sample k's command u."""
         u = sanitize_torques(u, self.limit)[0]
         U = dead_zone(u, self.d_r, self.d_l, self.rho_r, self.rho_l)
-        varpi = sanitize_torques(faulted(U, self.phi[k], self.U_f[k]), self.limit)[0]
+        varpi, nonfinite, clipped = sanitize_torques(faulted(U, self.phi[k], self.U_f[k]),
+                                                     self.limit)
+        self.nonfinite += nonfinite
+        self.clipped += clipped
         return varpi, U, self.active[k]
