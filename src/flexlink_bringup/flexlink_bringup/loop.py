@@ -50,7 +50,7 @@ from rclpy.duration import Duration
 
 from flexlink_common import topics as tp
 from flexlink_common.node_main import EXIT_CONFIG, ConfigError, run_nodes, when_ready
-from flexlink_common.rt import NoCycleCollection, tune_thread
+from flexlink_common.rt import tune_thread
 from flexlink_faults.injector_node import fault_values
 from flexlink_sim.plant import sanitize_torque
 from flexlink_sim.plant_node import wait_until
@@ -198,7 +198,10 @@ class SimLoop:
         self.wall_s = 0.0
         self.failed = ""
         self._want = (False, False)
-        self.gc = NoCycleCollection()
+        self.gc = plant_node._nogc  # the plant's hold, on the loop's tick thread
+        self.outputs = (plant_node.pub_states, controller.pub_cmd, injector.pub_applied,
+                        controller.pub_state, injector.pub_fault, plant_node.pub_profile,
+                        plant_node.pub_shape)  # every topic the loop publishes but /clock
         plant_node.executor_kind = "single"  # see the module docstring
         when_ready(plant_node, self._graph_ready, self._start)
 
@@ -206,11 +209,9 @@ class SimLoop:
         """joint_states read by min_subscribers (counting the in-process controller, which
         reads it without a subscription) and every topic the loop publishes by the
         observers (a recorder, a live view)."""
-        pubs = (self.node.pub_states, self.node.pub_profile, self.node.pub_shape,
-                self.controller.pub_cmd, self.controller.pub_state,
-                self.injector.pub_applied, self.injector.pub_fault)
         return (self.node.pub_states.get_subscription_count() + 1 >= self.node.min_subscribers
-                and all(p.get_subscription_count() >= self.node.observers for p in pubs))
+                and all(p.get_subscription_count() >= self.node.observers
+                        for p in self.outputs))
 
     def _start(self) -> None:
         self.node.get_logger().info(
@@ -303,10 +304,7 @@ class SimLoop:
     def _wait_acked(self) -> None:
         """Lockstep: never more unacknowledged messages than the writers' history keeps
         (a slow reader, e.g. the recorder, still gets every one)."""
-        n = self.node
-        for pub in (n.pub_states, self.controller.pub_cmd, self.injector.pub_applied,
-                    self.controller.pub_state, self.injector.pub_fault, n.pub_profile,
-                    n.pub_shape, n.pub_clock):
+        for pub in (*self.outputs, self.node.pub_clock):
             pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
 
     def _say(self, cmd: Any, a: Any) -> None:

@@ -20,14 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from flexlink_study.metrics import compute_metrics
+from flexlink_study.metrics import METRIC_LABELS, compute_metrics
 
 from .batch import METRIC_SERIES, METRIC_SIGNALS, run_batch
 from .spec import CampaignSpec, parse_spec, scenarios_of
 
-METRICS = ("cl_settle_time_s", "max_abs_cl_after_2s_m", "abs_xi_e_5s_rad", "abs_xi_e_10s_rad",
-           "mean_abs_xi_e_8_10s_rad", "peak_abs_varpi_Nm", "total_variation_u_Nm",
-           "max_abs_U_minus_U_d_after_0_5s_Nm", "bounded")
+METRICS = tuple(METRIC_LABELS)  # the study's metrics, in its order
 
 
 def metric_row(run: Any) -> dict[str, Any]:

@@ -280,3 +280,4 @@ class Wire:
         self.joint_states = joint_states_bytes if self.raw else joint_states_msg
         self.sensor_sample = sensor_sample_of_bytes if self.raw else sensor_sample
         self.torque_value = torque_value_of_bytes if self.raw else torque_value
+        self.profile = profile_bytes if self.raw else profile_msg  # deflection_profile

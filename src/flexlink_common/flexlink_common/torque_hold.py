@@ -31,6 +31,10 @@ class Tick:
     tripped: bool  # the watchdog tripped at this tick (said once)
 
 
+REFUSED = ("stale", "future", "negative")
+"""What :meth:`TorqueHold.receive` returns for a torque it did not take (its stamp)."""
+
+
 class TorqueHold:
     def __init__(self, sanitize: Sanitizer, watchdog_ns: int) -> None:
         if watchdog_ns <= 0:

@@ -167,7 +167,6 @@ class DIFTC(ControllerBase):
         self.gains = g = gains if gains is not None else DiftcGains()
         self.check_rate("phi_omega", g.phi_omega)
         self.check_rate("phi_aleph", g.phi_aleph)
-        self.box = g.Omega
         self.coeffs = diftc_coeffs(g, self.u_max)
         self.reset()
 

@@ -51,8 +51,4 @@ class Box:
         return all(lo <= float(v) <= hi for v, lo, hi in zip(x, self.lower, self.upper,
                                                              strict=True))
 
-    def clip(self, x: Sequence[float] | np.ndarray) -> tuple[float, ...]:
-        """The nearest point of Omega (componentwise clip)."""
-        return tuple([min(max(float(v), lo), hi)
-                      for v, lo, hi in zip(x, self.lower, self.upper, strict=True)])
 

@@ -54,6 +54,7 @@ from flexlink_common.params import read_parameters
 from flexlink_common.qos import CONTROL_QOS, LOOP_INPUT_QOS
 from flexlink_common.relay import WRITER_EVIDENCE
 from flexlink_common.rt import NoCycleCollection, tune_thread
+from flexlink_common.torque_hold import REFUSED
 from flexlink_common.writable import check_writable
 from flexlink_sim.sensors import Measurement
 
@@ -430,7 +431,7 @@ class DriverNode(LifecycleNode):
         now = time.monotonic_ns()
         with self._lock:
             status, recovered = self.core.receive(t_ns - self._base_ns, value, now)
-        if status not in ("stale", "future", "negative"):
+        if status not in REFUSED:
             self.samples.latency((t_ns - self._base_ns) // self.cfg.period_ns, t_ns, now)
         if status in ("nonfinite", "clipped"):
             self._say(status, f"torque_applied {value!r} at t={t_ns} ns: "

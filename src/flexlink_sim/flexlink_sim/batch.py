@@ -117,15 +117,6 @@ class BatchPlant:
         self.nonfinite = np.zeros(self.B, dtype=np.int64)
         self.sensors.reset()
 
-    @property
-    def X(self) -> np.ndarray:
-        """The states (B × n), a view."""
-        return self._Xa[:, : self.n]
-
-    @property
-    def t_ns(self) -> int:
-        return self.k * self.period_ns
-
     def outputs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """ξ, ξ̇, c_l, ċ_l, c''(0) of every member (arrays over B)."""
         X, nq, N = self._Xa, self.nq, self.N
@@ -134,10 +125,6 @@ class BatchPlant:
     def sample(self) -> tuple[np.ndarray, ...]:
         """The sensor samples at t_k (ξ, ξ̇, c_l, ċ_l over B; call once per k)."""
         return self.sensors.measure(self.k, *self.outputs())
-
-    def profiles(self) -> np.ndarray:
-        """c(ν_i) at every node of every member (B × (N+1))."""
-        return np.concatenate((np.zeros((self.B, 1)), self._Xa[:, 1 : self.nq]), axis=1)
 
     def advance(self, varpi: np.ndarray) -> None:
         """Hold each member's (sanitized) torque over [t_k, t_{k+1}) and step them all."""

@@ -45,17 +45,15 @@ from flexlink_common.node_main import ConfigError, run, steady_timer, when_ready
 from flexlink_common.params import read_parameters
 from flexlink_common.plausibility import PlausibilityBounds
 from flexlink_common.qos import CLOCK_QOS, CONTROL_QOS, DISPLAY_QOS, LOOP_INPUT_QOS
+from flexlink_common.relay import WRITER_EVIDENCE, WRITERS_EXIT_CODE
 from flexlink_common.rt import NoCycleCollection, tune_thread
 from flexlink_common.timebase import period_to_ns
-from flexlink_common.torque_hold import TorqueHold
+from flexlink_common.torque_hold import REFUSED, TorqueHold
 from flexlink_common.validation import boolean, integer, positive
 from flexlink_common.writable import check_writable
 from flexlink_sim.guard import TRIP_EXIT_CODE, PlantGuard, TripConfig
 from flexlink_sim.plant import Plant, PlantConfig, sanitize_torque
 from flexlink_sim.plant_params import DEFAULTS, DESCRIPTIONS, MODES, RANGES, RUNTIME
-
-WRITERS_EXIT_CODE = 4
-WRITER_EVIDENCE = 3  # duplicate or out-of-order torques that show a second writer writes
 
 
 def _positive(p: dict, name: str) -> float:
@@ -205,7 +203,7 @@ class PlantNode(Node):
         if k % self.profile_every == 0 or k % self.shape_every == 0:
             c = pl.profile()
             if k % self.profile_every == 0:
-                self.pub_profile.publish(tp.profile_msg(t_ns, pl.model.nu, c))
+                self.pub_profile.publish(self.wire.profile(t_ns, pl.model.nu, c))
             if k % self.shape_every == 0:
                 self.pub_shape.publish(tp.link_shape_msg(t_ns, pl.model.nu, c))
 
@@ -225,7 +223,7 @@ class PlantNode(Node):
             return
         with self.lock:
             status, recovered = self.hold.receive(t_ns, value, now, self.plant.t_ns)
-            if status not in ("stale", "future", "negative"):
+            if status not in REFUSED:
                 self.log.latency(t_ns, now)
         if recovered:
             self.get_logger().info("torque_applied is back: watchdog released")
