@@ -21,13 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from flexlink_control.bc import boundary_feedback
-from flexlink_control.boundary import boundary_signal, tracking_error
-from flexlink_control.diftc import diftc_advance, diftc_output
+from flexlink_control.bc import bc_output
+from flexlink_control.diftc import diftc_step
 from flexlink_control.factory import make_controller
-from flexlink_control.ftc import ftc_advance, ftc_output
+from flexlink_control.ftc import ftc_step
 from flexlink_control.ops import ARRAY
-from flexlink_control.pdc import pd_law
+from flexlink_control.pdc import pdc_output
 from flexlink_faults.batch import BatchInjector
 from flexlink_sim.batch import BatchPlant
 from flexlink_study.closed_loop import Scenario
@@ -93,32 +92,27 @@ class BatchLaw:
 
 
 class BatchPDC(BatchLaw):
-    """PDC (section 6) on arrays: :func:`flexlink_control.pdc.pd_law`."""
+    """PDC (section 6) on arrays: :func:`flexlink_control.pdc.pdc_output`."""
 
     name = "pdc"
 
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        u = pd_law(xi_dot, tracking_error(xi, self.xi_d), self.g.k_d, self.g.k_p)
-        return self.limited(u, {"u": u})
+        return self.limited(*pdc_output(self.g, self.xi_d, xi, xi_dot))
 
 
 class BatchBC(BatchLaw):
-    """BC (section 6) on arrays: :func:`flexlink_control.bc.boundary_feedback`."""
+    """BC (section 6) on arrays: :func:`flexlink_control.bc.bc_output`."""
 
     name = "bc"
 
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        g = self.g
-        xi_e = tracking_error(xi, self.xi_d)
-        U_b = boundary_signal(xi_dot, xi_e, g.eta, g.delta)
-        u = -boundary_feedback(g, U_b, xi_dot, xi_e, c_l)
-        return self.limited(u, {"U_b": U_b, "u": u})
+        return self.limited(*bc_output(self.g, self.xi_d, xi, xi_dot, c_l))
 
 
 class BatchFTC(BatchLaw):
-    """FTC (section 6) on arrays: :func:`flexlink_control.ftc.ftc_output`, ``ftc_advance``."""
+    """FTC (section 6) on arrays: :func:`flexlink_control.ftc.ftc_step`."""
 
     name = "ftc"
 
@@ -128,14 +122,12 @@ class BatchFTC(BatchLaw):
 
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        u, rate, signals = ftc_output(self.c, self.xi_d, self.x, xi, xi_dot, c_l, ARRAY)
-        self.x = ftc_advance(self.c, self.x, rate, self.h, ARRAY)
+        u, self.x, signals = ftc_step(self.c, self.xi_d, self.x, xi, xi_dot, c_l, self.h, ARRAY)
         return u, signals
 
 
 class BatchDIFTC(BatchLaw):
-    """DIFTC (19)-(24) on arrays: :func:`flexlink_control.diftc.diftc_output`,
-    ``diftc_advance``."""
+    """DIFTC (19)-(24) on arrays: :func:`flexlink_control.diftc.diftc_step`."""
 
     name = "diftc"
 
@@ -145,8 +137,8 @@ class BatchDIFTC(BatchLaw):
 
     def update(self, xi: np.ndarray, xi_dot: np.ndarray,
                c_l: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        u, rates, signals = diftc_output(self.c, self.xi_d, self.x, xi, xi_dot, c_l, ARRAY)
-        self.x = diftc_advance(self.c, self.x, rates, self.h, ARRAY)
+        u, self.x, signals = diftc_step(self.c, self.xi_d, self.x, xi, xi_dot, c_l, self.h,
+                                        ARRAY)
         return u, signals
 
 

@@ -17,6 +17,14 @@ def boundary_feedback(g: Any, U_b: Any, xi_dot: Any, xi_e: Any, c_l: Any) -> Any
     return g.k * U_b + (g.k1 + g.T) * c_l + g.I * g.delta * xi_dot + g.k_xi * xi_e
 
 
+def bc_output(g: Any, xi_d: Any, xi: Any, xi_dot: Any, c_l: Any) -> tuple[Any, dict[str, Any]]:
+    """BC's (u, signals) for one sample, or for arrays over a batch: u = -v."""
+    xi_e = tracking_error(xi, xi_d)
+    U_b = boundary_signal(xi_dot, xi_e, g.eta, g.delta)
+    u = -boundary_feedback(g, U_b, xi_dot, xi_e, c_l)
+    return u, {"U_b": U_b, "u": u}
+
+
 class BC(ControllerBase):
     """Boundary control u = -k U_b - (k1 + T) c_l - I delta xi_dot - k_xi xi_e; no state."""
 
@@ -29,8 +37,4 @@ class BC(ControllerBase):
         self.reset()
 
     def static_output(self, s: Sample) -> tuple[float, dict[str, float]]:
-        g = self.gains
-        xi_e = tracking_error(s.xi, self._xi_d)
-        U_b = boundary_signal(s.xi_dot, xi_e, g.eta, g.delta)
-        u = -boundary_feedback(g, U_b, s.xi_dot, xi_e, s.c_l)
-        return u, {"U_b": U_b, "u": u}
+        return bc_output(self.gains, self._xi_d, s.xi, s.xi_dot, s.c_l)

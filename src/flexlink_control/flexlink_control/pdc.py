@@ -14,6 +14,12 @@ def pd_law(xi_dot: float, xi_e: float, k_d: float, k_p: float) -> float:
     return -k_d * xi_dot - k_p * xi_e
 
 
+def pdc_output(g: Any, xi_d: Any, xi: Any, xi_dot: Any) -> tuple[Any, dict[str, Any]]:
+    """PDC's (u, signals) for one sample, or for arrays over a batch (floats or arrays)."""
+    u = pd_law(xi_dot, tracking_error(xi, xi_d), g.k_d, g.k_p)
+    return u, {"u": u}
+
+
 class PDC(ControllerBase):
     """Proportional-derivative hub control; no state."""
 
@@ -26,6 +32,4 @@ class PDC(ControllerBase):
         self.reset()
 
     def static_output(self, s: Sample) -> tuple[float, dict[str, float]]:
-        xi_e = tracking_error(s.xi, self._xi_d)
-        u = pd_law(s.xi_dot, xi_e, self.gains.k_d, self.gains.k_p)
-        return u, {"u": u}
+        return pdc_output(self.gains, self._xi_d, s.xi, s.xi_dot)
