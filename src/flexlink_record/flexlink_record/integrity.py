@@ -22,20 +22,9 @@ from typing import Any
 
 import numpy as np
 
-END_SLACK = 2  # periods: the last sample may be in flight when the graph stops
+from flexlink_study.metrics import METRIC_WINDOWS
 
-# window of each metric: (t0, t1); t1 None: to the end of the run; t0 == t1: one point
-METRIC_WINDOWS: dict[str, tuple[float, float | None]] = {
-    "cl_settle_time_s": (0.0, None),
-    "max_abs_cl_after_2s_m": (2.0, None),
-    "abs_xi_e_5s_rad": (5.0, 5.0),
-    "abs_xi_e_10s_rad": (10.0, 10.0),
-    "mean_abs_xi_e_8_10s_rad": (8.0, 10.0),
-    "peak_abs_varpi_Nm": (0.0, None),
-    "total_variation_u_Nm": (0.0, None),
-    "max_abs_U_minus_U_d_after_0_5s_Nm": (0.5, None),
-    "bounded": (0.0, None),
-}
+END_SLACK = 2  # periods: the last sample may be in flight when the graph stops
 
 
 @dataclass
@@ -65,7 +54,7 @@ class Integrity:
 
     def refusal(self, metric: str, run_end: float) -> str | None:
         """Why ``metric`` is not to be trusted on this run, or None."""
-        t0, t1 = METRIC_WINDOWS.get(metric, (0.0, None))
+        t0, t1 = METRIC_WINDOWS.get(metric, (0.0, None))  # (flexlink_study.metrics)
         if self.planned_end is not None and t0 > self.planned_end:
             return None  # past the planned run: not a number of this run in any case
         end = t1 if t1 is not None else (self.planned_end or run_end)

@@ -51,6 +51,20 @@ def _dt(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if len(t) > 1 else 0.0
 
 
+# the window of each metric, which compute_metrics reads and a report checks against the
+# bag's holes: (t0, t1); t1 None: to the end of the run; t0 == t1: one point
+METRIC_WINDOWS: dict[str, tuple[float, float | None]] = {
+    "cl_settle_time_s": (0.0, None),
+    "max_abs_cl_after_2s_m": (2.0, None),
+    "abs_xi_e_5s_rad": (5.0, 5.0),
+    "abs_xi_e_10s_rad": (10.0, 10.0),
+    "mean_abs_xi_e_8_10s_rad": (8.0, 10.0),
+    "peak_abs_varpi_Nm": (0.0, None),
+    "total_variation_u_Nm": (0.0, None),
+    "max_abs_U_minus_U_d_after_0_5s_Nm": (0.5, None),
+    "bounded": (0.0, None),
+}
+
 def _window(t: np.ndarray, y: np.ndarray, t0: float, t1: float | None = None) -> np.ndarray:
     mask = t >= t0 if t1 is None else (t >= t0) & (t <= t1)
     return y[mask]
@@ -66,17 +80,19 @@ def compute_metrics(run: RunData) -> dict[str, float | bool | None]:
     xi_e = run.xi - run.xi_d
     finite = all(bool(np.all(np.isfinite(a))) for a in (run.xi, run.c_l, run.u, run.varpi))
     bounded = finite and _max_abs(run.xi) < BOUND_XI and _max_abs(run.c_l) < LINK_LENGTH
-    w = _window(t, np.abs(xi_e), 8.0, 10.0)
+    W = METRIC_WINDOWS
+    w = _window(t, np.abs(xi_e), *W["mean_abs_xi_e_8_10s_rad"])
     out: dict[str, float | bool | None] = {
         "cl_settle_time_s": settle_time(t, run.c_l, CL_SETTLE_BAND),
-        "max_abs_cl_after_2s_m": _max_abs(_window(t, run.c_l, 2.0)),
-        "abs_xi_e_5s_rad": abs(value_at(t, xi_e, 5.0)),
-        "abs_xi_e_10s_rad": abs(value_at(t, xi_e, 10.0)),
+        "max_abs_cl_after_2s_m": _max_abs(_window(t, run.c_l, *W["max_abs_cl_after_2s_m"])),
+        "abs_xi_e_5s_rad": abs(value_at(t, xi_e, W["abs_xi_e_5s_rad"][0])),
+        "abs_xi_e_10s_rad": abs(value_at(t, xi_e, W["abs_xi_e_10s_rad"][0])),
         "mean_abs_xi_e_8_10s_rad": float(np.mean(w)) if len(w) else math.nan,
         "peak_abs_varpi_Nm": _max_abs(run.varpi),
         "total_variation_u_Nm": float(np.sum(np.abs(np.diff(run.u)))),
         "max_abs_U_minus_U_d_after_0_5s_Nm": (
-            _max_abs(_window(t, run.U - run.state["U_d"], 0.5)) if "U_d" in run.state
+            _max_abs(_window(t, run.U - run.state["U_d"],
+                             *W["max_abs_U_minus_U_d_after_0_5s_Nm"])) if "U_d" in run.state
             else None),
         "bounded": bool(bounded),
     }
