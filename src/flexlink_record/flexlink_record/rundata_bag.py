@@ -102,7 +102,10 @@ def plant_parameters(reader: BagReader) -> tuple[str | None, dict[str, Any]]:
 def time_mode(reader: BagReader) -> str:
     """The run's time mode, read from the plant's (or driver's) recorded ``mode``
     parameter; never guessed from which topics the bag holds."""
-    node, values = plant_parameters(reader)
+    return _time_mode(*plant_parameters(reader))
+
+
+def _time_mode(node: str | None, values: dict[str, Any]) -> str:
     if node is None:
         return "unknown (no plant or driver parameters in the bag)"
     return f"{values['mode']} ({node} parameter mode)"
@@ -201,7 +204,7 @@ def run_data(reader: BagReader) -> RunData:
             profile_t = np.array([seconds(k) for k in ks], dtype=float)
             profile_nu = np.asarray(prof[ks[0]][0], dtype=float)
             profile_c = np.array([prof[k][1] for k in ks], dtype=float)
-    _, plant = plant_parameters(reader)
+    pnode, plant = plant_parameters(reader)  # read once: each reading warns again
     whole = integrity.check(t, plant, reader.finalized)
     warnings.extend(reader.warnings[n_read:])  # what decoding found
     S = samples
@@ -219,7 +222,7 @@ def run_data(reader: BagReader) -> RunData:
               "git_commit": run_meta.get("git_commit", ""),
               "controller_node": node, "parameters": reader.node_parameters(),
               "run": run_meta, "incomplete_samples": incomplete, "warnings": warnings,
-              "integrity": whole, "time_mode": time_mode(reader),
+              "integrity": whole, "time_mode": _time_mode(pnode, plant),
               "fault_values": fault_values},
     )
 
