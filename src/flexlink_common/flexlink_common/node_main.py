@@ -24,7 +24,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -43,7 +44,7 @@ EXIT_CONFIG = 2
 EXIT_FAILURE = 1
 EXECUTORS = ("events", "single")
 __all__ = ["EXIT_CONFIG", "EXIT_FAILURE", "ConfigError", "run", "run_nodes", "make_executor",
-           "steady_timer", "when_ready", "default_network_env"]
+           "steady_timer", "when_ready", "default_network_env", "delivered", "unacknowledged"]
 
 
 def default_network_env() -> None:
@@ -156,15 +157,23 @@ def delivered(node: Node, timeout_s: float = FLUSH_S) -> bool:
     """
     if not node.context.ok():
         return False
+    return not unacknowledged({p.topic_name: p for p in node.publishers}, timeout_s)
+
+
+def unacknowledged(publishers: Mapping[str, Any], timeout_s: float) -> list[str]:
+    """Wait (``timeout_s`` at most, in all) until every reliable subscriber of these
+    publishers ({name: publisher}) acknowledged what they published; the names of those
+    that were not in time."""
     end = time.monotonic() + timeout_s
-    ok = True
-    for pub in list(node.publishers):
+    late = []
+    for name, pub in list(publishers.items()):
         left = end - time.monotonic()
         try:
-            ok = pub.wait_for_all_acked(Duration(nanoseconds=max(0, int(left * 1e9)))) and ok
+            if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int(left * 1e9)))):
+                late.append(name)
         except Exception:  # a publisher already gone with the context: nothing to wait for
-            ok = False
-    return ok
+            late.append(name)
+    return late
 
 
 def steady_timer(node: Node, period_s: float, callback: Callable[[], None]) -> Timer:

@@ -25,9 +25,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+
+from flexlink_common.node_main import unacknowledged
 
 from . import ros_qos
 from .msg_types import (
@@ -204,23 +205,12 @@ class Player:
             stats.loops += 1
             if not self.o.loop:
                 break
-        stats.unacked = self._wait_acked()
+        # before the process ends, so the last messages are not lost with it
+        # (``ros2 bag play --wait-for-all-acked``)
+        stats.unacked = unacknowledged(self.pubs, 5.0)
         stats.wall_s = time.monotonic() - t_start
         stats.answers = self._answers
         return stats
-
-    def _wait_acked(self, timeout_s: float = 5.0) -> list[str]:
-        """Before the process ends: wait (``timeout_s`` at most, in all) until every reliable
-        subscriber has acknowledged what was published, so the last messages are not lost
-        with the process (``ros2 bag play --wait-for-all-acked``). Returns the topics that
-        were not acknowledged in time."""
-        end = time.monotonic() + timeout_s
-        late = []
-        for topic, pub in self.pubs.items():
-            left = max(0.0, end - time.monotonic())
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                late.append(topic)
-        return late
 
     def _play_once(self, msgs: list[RawMessage], stats: PlayStats) -> None:
         b0 = msgs[0].log_time if self.o.start_offset == 0 else \
