@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -183,24 +183,24 @@ class PaperFaults40(_StatelessSchedule):
 
     def state_over(self, t0_ns: int, t1_ns: int) -> FaultState:
         parts = []
-        j = max(0, t0_ns // 2_000_000_000)
-        while 2_000_000_000 * j < min(t1_ns, self._horizon_ns):
-            s, e = 2_000_000_000 * j, min(2_000_000_000 * j + 1_000_000_000, self._horizon_ns)
+        for s, e in self._faulted(t0_ns, t1_ns):
             length = overlap_ns(t0_ns, t1_ns, s, e)
             if length:
                 lo = max(t0_ns, s)
                 parts.append((length, self.phi, self.bias, lo / 1e9, (lo + length) / 1e9))
-            j += 1
         return combine(t0_ns, t1_ns, parts)
 
     def windows(self, until_ns: int) -> list[Window]:
-        out: list[Window] = []
-        j = 0
-        while 2_000_000_000 * j < min(until_ns, self._horizon_ns):
+        return [(s, e, self.phi, self.bias) for s, e in self._faulted(0, until_ns)]
+
+    def _faulted(self, t0_ns: int, t1_ns: int) -> Iterator[tuple[int, float]]:
+        """(40)'s fault windows [2j, 2j + 1) s (cut at the horizon) from the one that holds
+        t0_ns to the last that starts before t1_ns."""
+        j = max(0, t0_ns // 2_000_000_000)
+        while 2_000_000_000 * j < min(t1_ns, self._horizon_ns):
             s = 2_000_000_000 * j
-            out.append((s, min(s + 1_000_000_000, self._horizon_ns), self.phi, self.bias))
+            yield s, min(s + 1_000_000_000, self._horizon_ns)
             j += 1
-        return out
 
     def __repr__(self) -> str:
         return (
