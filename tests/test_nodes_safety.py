@@ -124,8 +124,16 @@ def test_bad_torque_command_is_never_applied(tmp_path):
         probe.wait_until(lambda: len(applied) >= n, 5)
     inj_out = injector.log_path.read_text()
     assert plant.proc.returncode == 0, plant.log_path.read_text()
-    values = [tp.torque_value(m)[1] for _, m in applied]
-    assert len(values) == n and all(math.isfinite(v) for v in values)
+    got = [tp.torque_value(m) for _, m in applied]  # (stamp, value) of every answer
+    values = [v for _, v in got]
+    # every sample answered; a sample the plant re-sent (lockstep_resend, a slow start) is
+    # answered again with the injector's cached answer, the same value
+    by_stamp: dict[int, set[float]] = {}
+    for t_ns, v in got:
+        by_stamp.setdefault(t_ns, set()).add(v)
+    assert sorted(by_stamp) == [k * 1_000_000 for k in range(n)], len(got)
+    assert all(len(vs) == 1 for vs in by_stamp.values())
+    assert all(math.isfinite(v) for v in values)
     assert max(abs(v) for v in values) <= LIMIT
     d = np.load(samples)
     assert np.all(np.isfinite(d["varpi"])) and np.max(np.abs(d["varpi"])) <= LIMIT
